@@ -1,0 +1,84 @@
+"""Result container of a swarm mission and its on-disk form (`trace.npz`).
+
+Axis convention: `(time, agent, dim)`. Sample `k` is time `k * ts_s`; arrays of states have
+`T + 1` samples (initial state included), arrays of inputs and per-step solver data have `T`.
+Agent 0 is the leader.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["SwarmResult"]
+
+
+@dataclass(frozen=True)
+class SwarmResult:
+    """Everything a swarm mission produced, as arrays with SI units.
+
+    Attributes
+    ----------
+    time : (T+1,) s
+    positions : (T+1, N, 3) m, columns x, y, z
+    inputs : (T, N, 3) m/s, velocity commands applied over [t_k, t_k+1)
+    z_ref : (T+1, N) m, reference altitude from the measured bandwidth, Eq. (4.19)
+    bandwidth : (T+1, N) kbit/s measured by each agent at its position
+    recovery : (T,) bool, swarm in the recovery state during step k (Sec. 4.3)
+    path_ref : (T+1, 2) m, the leader's reference point on the path
+    solve_ms : (T, N) ms, wall time of each agent's NMPC solve (not deterministic)
+    solver_failed : (T, N) bool, solve failed and the shifted previous plan was applied
+    path_xy : (M, 2) m, the predefined path sampled densely (for plots)
+    area_bounds : (4,) m, (xmin, ymin, xmax, ymax) of the target area
+    bandwidth_grid : (ny, nx) kbit/s, bandwidth at the grid nodes (for plots)
+    ts_s : sampling time, s
+    aperture_deg : camera aperture phi, deg
+    r_safe_m : safety radius R_safe, m (agents must stay 2 R_safe apart)
+    mission_complete : the leader reached the end of the path before max_time_s
+    """
+
+    time: np.ndarray
+    positions: np.ndarray
+    inputs: np.ndarray
+    z_ref: np.ndarray
+    bandwidth: np.ndarray
+    recovery: np.ndarray
+    path_ref: np.ndarray
+    solve_ms: np.ndarray
+    solver_failed: np.ndarray
+    path_xy: np.ndarray
+    area_bounds: np.ndarray
+    bandwidth_grid: np.ndarray
+    ts_s: float
+    aperture_deg: float
+    r_safe_m: float
+    mission_complete: bool
+
+    @property
+    def n_agents(self) -> int:
+        return self.positions.shape[1]
+
+    @property
+    def half_sides(self) -> np.ndarray:
+        """(T+1, N) m, half side R_i of each square footprint, Eq. (4.8): R = z tan(phi/2)."""
+        return self.positions[:, :, 2] * np.tan(np.deg2rad(self.aperture_deg) / 2.0)
+
+    def save(self, path: str | Path) -> None:
+        """Write all arrays to an uncompressed `.npz` (no pickles)."""
+        np.savez(Path(path), **{k: np.asarray(v) for k, v in asdict(self).items()})
+
+    @classmethod
+    def load(cls, path: str | Path) -> SwarmResult:
+        with np.load(Path(path), allow_pickle=False) as data:
+            values = {}
+            for f in fields(cls):
+                arr = data[f.name]
+                if f.type in ("float", float):
+                    values[f.name] = float(arr)
+                elif f.type in ("bool", bool):
+                    values[f.name] = bool(arr)
+                else:
+                    values[f.name] = arr
+        return cls(**values)
