@@ -1,0 +1,195 @@
+"""NMPC solver interface: one problem statement, interchangeable backends.
+
+A controller states its optimal control problem once, symbolically, as an `NlpProblem`
+
+    minimise_w   1/2 ||r(w, p)||^2 + q(p)' w
+    subject to   lbg(p) <= g(w, p) <= ubg(p)
+                 lbw(p) <=   w     <= ubw(p)
+
+(a nonlinear least-squares cost plus a linear term, which is what epigraph reformulations of
+norm costs produce) and asks `make_solver(problem, backend)` for a solver. Backends:
+
+- ``"rti"`` (default): one Gauss-Newton SQP real-time iteration per sample (the SQP-RTI scheme
+  the thesis' later chapters ran with acados): linearise r and g at the warm start with CasADi,
+  solve one dense convex QP with piqp. No compiler needed.
+- ``"exact"``: the same NLP solved to convergence with IPOPT (bundled with CasADi), the
+  reference for tests and studies (the thesis solved ch. 4 with MATLAB's converged NMPC).
+
+Later backends (acados) implement the same `solve(w0, p) -> SolveResult` call.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal, Protocol
+
+import casadi as ca
+import numpy as np
+import piqp
+
+__all__ = [
+    "Backend",
+    "ExactSolver",
+    "NlpProblem",
+    "NmpcSolver",
+    "RtiSolver",
+    "SolveResult",
+    "make_solver",
+]
+
+Backend = Literal["rti", "exact"]
+
+# Gauss-Newton Hessians of recovery-state costs can be singular along input directions that
+# carry no weight (J_i,S has no J_u term); a tiny Levenberg term makes the QP strictly convex
+# without changing the solution measurably (1e-8 against weights of order 1).
+_HESSIAN_REGULARISATION = 1e-8
+
+
+@dataclass(frozen=True)
+class NlpProblem:
+    """Symbolic statement of a parametric NLP (see module docstring); all fields are CasADi SX.
+
+    `residuals`, `g`, `lbg`, `ubg` are column vectors; `linear_cost`, `lbw`, `ubw` have the
+    length of `w`. Bounds may depend on `p` only.
+    """
+
+    w: ca.SX
+    p: ca.SX
+    residuals: ca.SX
+    linear_cost: ca.SX
+    g: ca.SX
+    lbg: ca.SX
+    ubg: ca.SX
+    lbw: ca.SX
+    ubw: ca.SX
+
+    @property
+    def n_w(self) -> int:
+        return int(self.w.numel())
+
+    @property
+    def n_p(self) -> int:
+        return int(self.p.numel())
+
+    def cost(self) -> ca.SX:
+        return 0.5 * ca.sumsqr(self.residuals) + ca.dot(self.linear_cost, self.w)
+
+
+@dataclass(frozen=True)
+class SolveResult:
+    """Outcome of one solve: the new iterate and whether the backend reported success."""
+
+    w: np.ndarray
+    success: bool
+    status: str
+
+
+class NmpcSolver(Protocol):
+    def solve(self, w0: np.ndarray, p: np.ndarray) -> SolveResult: ...
+
+
+class RtiSolver:
+    """Gauss-Newton SQP real-time iteration: one QP per call, solved by piqp (dense).
+
+    At the warm start w0 the QP is
+        min 1/2 w'(J'J) w + (J'(r0 - J w0) + q)' w   s.t.  lbg - g0 + G w0 <= G w <= ubg - ...
+    i.e. the Gauss-Newton model of the cost and the linearised constraints, written in w itself
+    so the QP solution is the next iterate. The condensed problems here have tens of variables,
+    for which piqp's dense backend is faster than its sparse one. Infinite bounds are passed to
+    piqp as they are (it drops them; a large finite stand-in made it report infeasibility).
+    """
+
+    def __init__(self, problem: NlpProblem) -> None:
+        w, p, r = problem.w, problem.p, problem.residuals
+        jac_r = ca.jacobian(r, w)
+        jac_g = ca.jacobian(problem.g, w)
+        hess = ca.mtimes(jac_r.T, jac_r) + _HESSIAN_REGULARISATION * ca.SX.eye(problem.n_w)
+        grad = ca.mtimes(jac_r.T, r - ca.mtimes(jac_r, w)) + problem.linear_cost
+        offset = problem.g - ca.mtimes(jac_g, w)
+        self._qp_data = ca.Function(
+            "rti_qp",
+            [w, p],
+            [
+                ca.densify(hess),
+                ca.densify(grad),
+                ca.densify(jac_g),
+                ca.densify(problem.lbg - offset),
+                ca.densify(problem.ubg - offset),
+                ca.densify(problem.lbw),
+                ca.densify(problem.ubw),
+            ],
+        )
+        self._n_g = int(problem.g.numel())
+        self._qp = piqp.DenseSolver()
+        self._qp.settings.verbose = False
+        self._qp.settings.compute_timings = False
+        self._ready = False
+
+    def solve(self, w0: np.ndarray, p: np.ndarray) -> SolveResult:
+        hess, grad, jac, lo, hi, lbw, ubw = (
+            np.asarray(x, dtype=float) for x in self._qp_data(w0, p)
+        )
+        args = {
+            "P": np.asfortranarray(hess),
+            "c": grad.ravel(),
+            "G": np.asfortranarray(jac),
+            "h_l": lo.ravel(),
+            "h_u": hi.ravel(),
+            "x_l": lbw.ravel(),
+            "x_u": ubw.ravel(),
+        }
+        if self._ready:
+            self._qp.update(**args)
+        else:
+            self._qp.setup(A=None, b=None, **args)
+            self._ready = True
+        status = self._qp.solve()
+        ok = status == piqp.PIQP_SOLVED
+        w = np.array(self._qp.result.x, dtype=float) if ok else np.asarray(w0, dtype=float)
+        return SolveResult(w=w, success=ok, status=str(status))
+
+
+class ExactSolver:
+    """The same NLP solved to convergence by IPOPT, warm-started at w0."""
+
+    def __init__(self, problem: NlpProblem, *, tol: float = 1e-8, max_iter: int = 200) -> None:
+        nlp = {"x": problem.w, "p": problem.p, "f": problem.cost(), "g": problem.g}
+        opts = {
+            "print_time": False,
+            # Parametric sensitivities are not needed, and sqrt(weight) terms make them NaN
+            # at zero weights.
+            "calc_lam_p": False,
+            "ipopt": {
+                "print_level": 0,
+                "sb": "yes",
+                "tol": tol,
+                "max_iter": max_iter,
+                "warm_start_init_point": "yes",
+                "mu_init": 1e-3,
+            },
+        }
+        self._nlp = ca.nlpsol("exact_nmpc", "ipopt", nlp, opts)
+        self._bounds = ca.Function(
+            "exact_bounds",
+            [problem.p],
+            [problem.lbg, problem.ubg, problem.lbw, problem.ubw],
+        )
+
+    def solve(self, w0: np.ndarray, p: np.ndarray) -> SolveResult:
+        lbg, ubg, lbw, ubw = (np.asarray(x, dtype=float).ravel() for x in self._bounds(p))
+        # Start strictly inside the simple bounds: IPOPT moves it there anyway.
+        x0 = np.clip(w0, lbw, ubw)
+        sol = self._nlp(x0=x0, p=p, lbg=lbg, ubg=ubg, lbx=lbw, ubx=ubw)
+        stats = self._nlp.stats()
+        ok = bool(stats["success"])
+        w = np.asarray(sol["x"], dtype=float).ravel() if ok else np.asarray(w0, dtype=float)
+        return SolveResult(w=w, success=ok, status=str(stats["return_status"]))
+
+
+def make_solver(problem: NlpProblem, backend: Backend = "rti") -> NmpcSolver:
+    """Build the solver of `backend` for `problem` (the scenario key ``nmpc.backend``)."""
+    if backend == "rti":
+        return RtiSolver(problem)
+    if backend == "exact":
+        return ExactSolver(problem)
+    raise ValueError(f"unknown NMPC backend {backend!r}; allowed: 'rti', 'exact'")

@@ -1,0 +1,140 @@
+"""Turn a validated scenario into wired objects (environment, path, controllers, mission).
+
+Checks that need the geometry (a path that leaves the area, agents that start outside it) live
+here and raise `ConfigError` naming the key.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mascot.communication.graphs import actuation_graph
+from mascot.controllers.coverage_nmpc import AgentLimits, CoverageNmpc
+from mascot.environment.bandwidth import BandwidthField
+from mascot.errors import ConfigError
+from mascot.planners.paths import ArcLengthPath, road_path, semicircle_path, sine_path
+from mascot.scenarios.schema import RoadPath, SemicirclePath, SinePath, SwarmPathScenario
+from mascot.simulation.swarm import SwarmMission
+
+__all__ = ["build_path", "build_swarm_mission", "initial_positions"]
+
+
+def build_path(cfg: SinePath | SemicirclePath | RoadPath) -> ArcLengthPath:
+    if isinstance(cfg, SinePath):
+        return sine_path(
+            x_start=cfg.x_start_m,
+            x_end=cfg.x_end_m,
+            y_center=cfg.y_center_m,
+            amplitude=cfg.amplitude_m,
+            periods=cfg.periods,
+        )
+    if isinstance(cfg, SemicirclePath):
+        return semicircle_path(center_x=cfg.center_x_m, center_y=cfg.center_y_m, radius=cfg.radius_m)
+    return road_path(waypoints=np.array(cfg.waypoints_m), corner_radius=cfg.corner_radius_m)
+
+
+def initial_positions(path: ArcLengthPath, n_agents: int, *, spacing: float, z0: float) -> np.ndarray:
+    """Leader at the path's start, followers evenly on a circle of radius `spacing` around it.
+
+    The first follower sits behind the leader (against the path direction), so the swarm starts
+    as a compact group; (N, 3) m.
+    """
+    start, heading = path.start, path.heading(0.0)
+    back = np.arctan2(-heading[1], -heading[0])
+    angles = back + 2 * np.pi * np.arange(n_agents - 1) / max(n_agents - 1, 1)
+    xy = np.vstack([start, start + spacing * np.column_stack([np.cos(angles), np.sin(angles)])])
+    return np.column_stack([xy, np.full(n_agents, z0)])
+
+
+def _inside(xy: np.ndarray, bounds: tuple[float, float, float, float]) -> np.ndarray:
+    xmin, ymin, xmax, ymax = bounds
+    return (xy[:, 0] >= xmin) & (xy[:, 0] <= xmax) & (xy[:, 1] >= ymin) & (xy[:, 1] <= ymax)
+
+
+def build_swarm_mission(sc: SwarmPathScenario) -> SwarmMission:
+    """Wire a ch. 4 mission from its scenario; raises ConfigError for geometric misfits."""
+    bounds = (0.0, 0.0, sc.area.width_m, sc.area.height_m)
+    path = build_path(sc.path)
+    outside = ~_inside(path.xy, bounds)
+    if outside.any():
+        x, y = path.xy[np.argmax(outside)]
+        raise ConfigError(
+            f"path: leaves the area [0, {sc.area.width_m}] x [0, {sc.area.height_m}] m "
+            f"(at x={x:.1f}, y={y:.1f}); move the path or enlarge area.width_m/area.height_m"
+        )
+    n = sc.swarm.n_agents
+    pos0 = initial_positions(path, n, spacing=sc.swarm.initial_spacing_m, z0=sc.swarm.initial_altitude_m)
+    if not _inside(pos0[:, :2], bounds).all():
+        raise ConfigError(
+            "swarm.initial_spacing_m: followers would start outside the area; "
+            "reduce it or move the path's start inside"
+        )
+    nm, tan_half = sc.nmpc, float(np.tan(np.deg2rad(sc.camera.aperture_deg) / 2))
+    z_min, z_max = sc.altitude.z_min_m, sc.altitude.z_max_m
+
+    def limits(uxy: float) -> AgentLimits:
+        return AgentLimits(uxy_max=uxy, uz_max=nm.uz_max_mps, du_max=nm.du_max_mps, z_min=z_min, z_max=z_max)
+
+    controllers = [
+        CoverageNmpc(
+            index=i,
+            n_agents=n,
+            limits=limits(nm.leader_uxy_max_mps if i == 0 else nm.follower_uxy_max_mps),
+            ts=sc.simulation.ts_s,
+            n_p=nm.np,
+            n_c=nm.nc,
+            r_overlap=nm.r_overlap,
+            r_safe=nm.r_safe_m + nm.collision_margin_m / 2,
+            tan_half_aperture=tan_half,
+            smooth_eps=nm.smooth_eps_m,
+            collision_penalty=nm.collision_penalty,
+            backend=nm.backend,
+        )
+        for i in range(n)
+    ]
+    adjacency = actuation_graph(n, kind=sc.swarm.actuation_graph)
+    edges = np.argwhere(np.triu(adjacency) > 0)
+    masks = np.zeros((n, n - 1))
+    for i in range(1, n):
+        others = [j for j in range(n) if j != i]
+        masks[i] = adjacency[i, others]
+    w = nm.weights
+    weights = {
+        "leader_tracking": np.array([w.leader_tracking.w_p, w.leader_tracking.w_z, w.leader_tracking.w_u, w.leader_tracking.w_du]),
+        "leader_recovery": np.array([0.0, w.leader_recovery.w_z, w.leader_recovery.w_u, w.leader_recovery.w_du]),
+        "follower_tracking": np.array(
+            [w.follower_tracking.w_l, w.follower_tracking.w_z, w.follower_tracking.w_u, w.follower_tracking.w_du, 0.0]
+        ),
+        "follower_recovery": np.array(
+            [w.follower_recovery.w_l, w.follower_recovery.w_z, 0.0, 0.0, w.follower_recovery.w_f]
+        ),
+    }
+    rng = np.random.default_rng(sc.seed)
+    field = BandwidthField.uniform_random(
+        bounds,
+        cell_m=sc.bandwidth.cell_m,
+        b_min=sc.bandwidth.min_kbps,
+        b_max=sc.bandwidth.max_kbps,
+        rng=rng,
+        interpolation=sc.bandwidth.interpolation,
+    )
+    return SwarmMission(
+        controllers=controllers,
+        path=path,
+        path_speed=sc.path.speed_mps or nm.leader_uxy_max_mps,
+        field=field,
+        initial_positions=pos0,
+        actuation_edges=edges,
+        neighbour_masks=masks,
+        weights=weights,
+        b_range=(sc.bandwidth.min_kbps, sc.bandwidth.max_kbps),
+        z_range=(z_min, z_max),
+        ts=sc.simulation.ts_s,
+        max_time=sc.simulation.max_time_s,
+        tan_half=tan_half,
+        aperture_deg=sc.camera.aperture_deg,
+        r_safe=nm.r_safe_m,
+        enter_ratio=1.0 - sc.recovery.enter_overlap,
+        exit_ratio=1.0 - sc.recovery.exit_overlap,
+        area_bounds=bounds,
+    )
