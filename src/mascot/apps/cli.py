@@ -16,6 +16,7 @@ from typing import Annotated
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
@@ -38,7 +39,7 @@ QuietOption = Annotated[bool, typer.Option("--quiet", "-q", help="No progress ba
 
 
 def _fail(message: str) -> typer.Exit:
-    console.print(f"[bold red]error:[/] {message}", highlight=False, soft_wrap=True)
+    console.print(f"[bold red]error:[/] {escape(message)}", highlight=False, soft_wrap=True)
     return typer.Exit(code=2)
 
 
@@ -97,7 +98,7 @@ def run(
     except ConfigError as err:
         raise _fail(str(err)) from None
     for w in {str(w.message) for w in caught}:
-        console.print(f"[yellow]warning:[/] {w}", highlight=False)
+        console.print(f"[yellow]warning:[/] {escape(w)}", highlight=False)
     if as_json:
         out.print_json(json.dumps(result.metrics))
     elif not quiet:
@@ -119,7 +120,7 @@ def validate(
         build_swarm_mission(sc)  # geometric checks (path inside the area, start positions)
     except ConfigError as err:
         raise _fail(str(err)) from None
-    out.print(f"{scenario}: valid ({sc.kind}/{sc.strategy}, {sc.swarm.n_agents} agents, {sc.path.kind} path)")
+    out.print(f"{escape(str(scenario))}: valid ({sc.kind}/{sc.strategy}, {sc.swarm.n_agents} agents, {sc.path.kind} path)")
 
 
 @app.command(name="list")
@@ -158,7 +159,7 @@ def reproduce(
     except ConfigError as err:
         raise _fail(str(err)) from None
     if not quiet:
-        out.print(report.read_text())
+        typer.echo(report.read_text())
         out.print(f"report in [bold]{report}[/]")
 
 

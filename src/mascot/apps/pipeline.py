@@ -63,7 +63,7 @@ def run_scenario(
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
     try:
-        (tmp / "metrics.json").write_text(json.dumps(output.metrics, indent=2) + "\n")
+        (tmp / "metrics.json").write_text(json.dumps(output.metrics, indent=2, allow_nan=False) + "\n")
         (tmp / "scenario.resolved.toml").write_text(scenario_to_toml(scenario))
         output.result.save(tmp / "trace.npz")
         want_plots = scenario.output.plots if plots is None else plots

@@ -1,7 +1,7 @@
 """Metrics of a swarm coverage mission: pure functions of a `SwarmResult`.
 
 `swarm_metrics` returns the dictionary written to `metrics.json`: stable snake_case keys with
-their unit in the name. All values are deterministic functions of the trace except the
+their unit in the name; a value that is undefined (an RMSE over no sample) is None (JSON null). All values are deterministic functions of the trace except the
 wall-clock ones listed in `TIMING_KEYS`.
 """
 
@@ -65,8 +65,8 @@ def swarm_metrics(
     speeds = np.abs(result.inputs)
     solve = result.solve_ms.ravel()
 
-    def rmse(e: np.ndarray) -> np.ndarray:
-        return np.sqrt(np.mean(e**2, axis=0)) if len(e) else np.full(e.shape[1:], np.nan)
+    def rmse(e: np.ndarray) -> list[float] | None:  # None (JSON null) when there is no sample
+        return np.sqrt(np.mean(e**2, axis=0)).tolist() if len(e) else None
 
     return {
         "n_agents": result.n_agents,
@@ -80,13 +80,13 @@ def swarm_metrics(
         "recovery_entries": _rising_edges(result.recovery),
         "detachment_events": _rising_edges(detached),
         "altitude_rmse_m": {
-            "per_agent": rmse(err).tolist(),
+            "per_agent": rmse(err),
             "overall": float(np.sqrt(np.mean(err**2))),
         },
         "altitude_rmse_after_transient_m": {
             "transient_s": float(transient_s),
-            "per_agent": rmse(err[after]).tolist(),
-            "overall": float(np.sqrt(np.mean(err[after] ** 2))) if after.any() else float("nan"),
+            "per_agent": rmse(err[after]),
+            "overall": float(np.sqrt(np.mean(err[after] ** 2))) if after.any() else None,
         },
         "leader_path_error_rmse_m": float(np.sqrt(np.mean(leader_err**2))),
         "min_distance_m": float(min_pairwise_distance(result).min()),
@@ -98,7 +98,7 @@ def swarm_metrics(
         },
         "solver_failures": int(result.solver_failed.sum()),
         "solver_calls": int(result.solver_failed.size),
-        "solve_ms_median": float(np.median(solve)) if solve.size else float("nan"),
-        "solve_ms_p95": float(np.percentile(solve, 95)) if solve.size else float("nan"),
-        "solve_ms_max": float(solve.max()) if solve.size else float("nan"),
+        "solve_ms_median": float(np.median(solve)) if solve.size else None,
+        "solve_ms_p95": float(np.percentile(solve, 95)) if solve.size else None,
+        "solve_ms_max": float(solve.max()) if solve.size else None,
     }

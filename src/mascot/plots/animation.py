@@ -12,13 +12,14 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.animation import PillowWriter
+from matplotlib.axes import Axes
 from matplotlib.collections import PolyCollection
 from matplotlib.colors import to_rgba
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
 
-from mascot.plots.swarm import COVERED_COLOR, _planar_limits, agent_colors
+from mascot.plots.swarm import COVERED_COLOR, LEADER_COLOR, _planar_limits, agent_colors
 from mascot.simulation.results import SwarmResult
 
 __all__ = ["save_mission_gif"]
@@ -62,6 +63,29 @@ def _state_at(result: SwarmResult, k: int) -> str:
     return "recovery" if step >= 0 and result.recovery[step] else "tracking"
 
 
+def _draw_static_view(
+    ax: Axes, result: SwarmResult, xlim: np.ndarray, ylim: np.ndarray, covered_so_far: bool
+) -> None:
+    """Draw what every frame shares: limits (m), target area, reference path and legend."""
+    ax.set(xlim=xlim, ylim=ylim, aspect="equal", xlabel="x [m]", ylabel="y [m]")
+    ax.grid(alpha=0.3)
+    xmin, ymin, xmax, ymax = result.area_bounds
+    ax.add_patch(
+        Rectangle(
+            (xmin, ymin), xmax - xmin, ymax - ymin, fill=False, edgecolor="0.4", linewidth=0.8
+        )
+    )
+    ax.plot(*result.path_xy.T, color="k", linestyle="--", linewidth=1.0)
+    handles = [
+        Line2D([], [], color=LEADER_COLOR, linewidth=2.2, label="leader"),
+        Line2D([], [], color="k", linestyle="--", label="reference path"),
+        Patch(fill=False, edgecolor="0.4", label="target area"),
+    ]
+    if covered_so_far:
+        handles.append(Patch(facecolor=COVERED_COLOR, alpha=_COVERED_ALPHA, label="covered so far"))
+    ax.legend(handles=handles, loc="upper left", fontsize=8)
+
+
 def save_mission_gif(
     result: SwarmResult,
     path: str | Path,
@@ -87,15 +111,7 @@ def save_mission_gif(
     fig = Figure(figsize=(7.0, 5.6))
     fig.subplots_adjust(left=0.09, right=0.98, bottom=0.09, top=0.93)
     ax = fig.add_subplot()
-    ax.set(xlim=xlim, ylim=ylim, aspect="equal", xlabel="x [m]", ylabel="y [m]")
-    ax.grid(alpha=0.3)
-    xmin, ymin, xmax, ymax = result.area_bounds
-    ax.add_patch(
-        Rectangle(
-            (xmin, ymin), xmax - xmin, ymax - ymin, fill=False, edgecolor="0.4", linewidth=0.8
-        )
-    )
-    ax.plot(*result.path_xy.T, color="k", linestyle="--", linewidth=1.0)
+    _draw_static_view(ax, result, xlim, ylim, covered_so_far)
 
     cell = max(np.ptp(xlim), np.ptp(ylim)) / _RASTER_CELLS
     origin = np.array([xlim[0], ylim[0]])
@@ -121,16 +137,6 @@ def save_mission_gif(
         zorder=3,
     )
     ax.add_collection(squares)
-    ax.legend(
-        handles=[
-            Line2D([], [], color=colors[0], linewidth=2.2, label="leader"),
-            Line2D([], [], color="k", linestyle="--", label="reference path"),
-            Patch(fill=False, edgecolor="0.4", label="target area"),
-            Patch(facecolor=COVERED_COLOR, alpha=_COVERED_ALPHA, label="covered so far"),
-        ],
-        loc="upper left",
-        fontsize=8,
-    )
     title = ax.set_title("")
 
     writer = PillowWriter(fps=fps)

@@ -291,15 +291,12 @@ def plot_altitude_error(result: SwarmResult) -> Figure:
         ax_z.plot(result.time, result.z_ref[:, i], color=colors[i], linestyle="--", linewidth=0.9)
     ax_err.axhline(0.0, color="k", linewidth=0.6, zorder=1.5)
     ax_err.set(ylabel="$z_i - z_{ref,i}$ [m]", title="Altitude tracking error")
-    ax_err.legend(loc="upper right", ncols=min(result.n_agents + 1, 4), fontsize=8)
-    ax_z.legend(
-        handles=[
-            Line2D([], [], color="k", label="altitude $z_i$"),
-            Line2D([], [], color="k", linestyle="--", label="reference $z_{ref,i}$"),
-        ],
-        loc="upper right",
-        fontsize=8,
-    )
+    handles, _ = ax_err.get_legend_handles_labels()
+    handles += [
+        Line2D([], [], color="k", label="altitude $z_i$"),
+        Line2D([], [], color="k", linestyle="--", label="reference $z_{ref,i}$"),
+    ]
+    fig.legend(handles=handles, loc="outside right upper", fontsize=8)
     ax_z.set(
         xlabel="time [s]",
         ylabel="altitude [m]",
@@ -329,7 +326,7 @@ def plot_xy_coordinates(result: SwarmResult) -> Figure:
         ax.set_ylabel(f"{name} [m]")
         ax.grid(alpha=0.3)
     axes[0].set_title("Agents' coordinates in the tracking and recovery states")
-    axes[0].legend(loc="upper left", ncols=min(result.n_agents + 1, 4), fontsize=8)
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside right upper", fontsize=8)
     axes[1].set(xlabel="time [s]", xlim=(result.time[0], result.time[-1]))
     return fig
 

@@ -5,6 +5,7 @@ Every failure is a `ConfigError` with one line that names the key and what is al
 
 from __future__ import annotations
 
+import re
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -68,10 +69,19 @@ def _format_error(err: ValidationError, data: dict[str, Any]) -> str:
     first = err.errors()[0]
     loc = _key_path(first["loc"], data)
     msg = first["msg"].removeprefix("Value error, ")
-    if first["type"] == "extra_forbidden":
-        msg = "unknown key (check the spelling; docs/scenarios.md lists every key)"
     value = first.get("input")
     shown = "" if isinstance(value, dict) or first["type"] == "missing" else f" (got {value!r})"
+    if first["type"] == "extra_forbidden":
+        msg = "unknown key (check the spelling; docs/scenarios.md lists every key)"
+    elif first["type"] == "union_tag_invalid":
+        ctx = first.get("ctx", {})
+        loc = f"{loc}.{ctx.get('discriminator', 'kind').strip(chr(39))}"
+        msg, shown = f"must be one of {ctx.get('expected_tags')}", f" (got {ctx.get('tag')!r})"
+    elif first["type"] == "value_error" and (field := re.match(r"^([\w.]+): (.*)$", msg)):
+        # Cross-field checks name their field first: "nc: must be <= np (5), got 7".
+        name, msg = field.groups()
+        loc = name if "." in name else ".".join(p for p in (loc, name) if p)
+        shown = ""
     more = len(err.errors()) - 1
     tail = f" [+{more} more error{'s' if more > 1 else ''}]" if more else ""
     return f"{loc or 'scenario'}: {msg}{shown}{tail}"

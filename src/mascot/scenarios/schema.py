@@ -60,7 +60,7 @@ class BandwidthConfig(_Strict):
     @model_validator(mode="after")
     def _order(self) -> BandwidthConfig:
         if self.min_kbps >= self.max_kbps:
-            raise ValueError(f"min_kbps ({self.min_kbps}) must be < max_kbps ({self.max_kbps})")
+            raise ValueError(f"min_kbps: must be < max_kbps ({self.max_kbps}), got {self.min_kbps}")
         return self
 
 
@@ -73,7 +73,7 @@ class AltitudeConfig(_Strict):
     @model_validator(mode="after")
     def _order(self) -> AltitudeConfig:
         if self.z_min_m >= self.z_max_m:
-            raise ValueError(f"z_min_m ({self.z_min_m}) must be < z_max_m ({self.z_max_m})")
+            raise ValueError(f"z_min_m: must be < z_max_m ({self.z_max_m}), got {self.z_min_m}")
         return self
 
 
@@ -100,7 +100,7 @@ class SinePath(_Strict):
     @model_validator(mode="after")
     def _order(self) -> SinePath:
         if self.x_end_m <= self.x_start_m:
-            raise ValueError(f"x_end_m ({self.x_end_m}) must be > x_start_m ({self.x_start_m})")
+            raise ValueError(f"x_end_m: must be > x_start_m ({self.x_start_m}), got {self.x_end_m}")
         return self
 
 
@@ -186,7 +186,7 @@ class NmpcConfig(_Strict):
     @model_validator(mode="after")
     def _horizons(self) -> NmpcConfig:
         if self.nc > self.np:
-            raise ValueError(f"nc ({self.nc}) must be <= np ({self.np})")
+            raise ValueError(f"nc: must be <= np ({self.np}), got {self.nc}")
         return self
 
 
@@ -207,7 +207,7 @@ class RecoveryConfig(_Strict):
     def _hysteresis(self) -> RecoveryConfig:
         if self.exit_overlap <= self.enter_overlap:
             raise ValueError(
-                f"exit_overlap ({self.exit_overlap}) must be > enter_overlap ({self.enter_overlap})"
+                f"exit_overlap: must be > enter_overlap ({self.enter_overlap}), got {self.exit_overlap}"
             )
         return self
 
@@ -246,7 +246,7 @@ class SwarmPathScenario(_Strict):
         z0, alt = self.swarm.initial_altitude_m, self.altitude
         if not alt.z_min_m <= z0 <= alt.z_max_m:
             raise ValueError(
-                f"swarm.initial_altitude_m ({z0}) must lie in "
-                f"[altitude.z_min_m, altitude.z_max_m] = [{alt.z_min_m}, {alt.z_max_m}]"
+                f"swarm.initial_altitude_m: must lie in [altitude.z_min_m, altitude.z_max_m]"
+                f" = [{alt.z_min_m}, {alt.z_max_m}], got {z0}"
             )
         return self

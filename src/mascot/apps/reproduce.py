@@ -1,0 +1,250 @@
+"""`mascot reproduce <chapter>`: run a chapter's study and write report.md beside the thesis.
+
+A reproduction is a plan (a list of runs, each a scenario file plus overrides and a seed) and a
+report built from the runs' metrics. Runs are independent, so they go to a process pool; each
+writes its own metrics file, and a run whose metrics already exist is not run again (an
+interrupted reproduction resumes where it stopped).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from mascot.scenarios.registry import EXPERIMENTS_DIR
+
+__all__ = ["REPRODUCTIONS", "Reproduction", "Run"]
+
+
+@dataclass(frozen=True)
+class Run:
+    """One mission of a study: a shipped scenario, overrides, and whether to keep its plots."""
+
+    label: str
+    scenario: str  # file stem in experiments/
+    overrides: tuple[str, ...] = ()
+    keep_folder: bool = False  # write the full run folder (trace + plots), not only metrics
+
+    def execute(self, out_dir: Path) -> dict:
+        """Run (or reuse) this mission; return its metrics."""
+        from mascot.apps.pipeline import run_scenario, simulate
+        from mascot.scenarios.loading import load_scenario
+
+        metrics_file = out_dir / "runs" / f"{self.label}.json"
+        if metrics_file.is_file():
+            return json.loads(metrics_file.read_text())
+        sc = load_scenario(EXPERIMENTS_DIR / f"{self.scenario}.toml", list(self.overrides))
+        if self.keep_folder:
+            metrics = run_scenario(sc, out_dir / self.label).metrics
+        else:
+            metrics = simulate(sc).metrics
+        metrics_file.parent.mkdir(parents=True, exist_ok=True)
+        metrics_file.write_text(json.dumps(metrics, indent=2) + "\n")
+        return metrics
+
+
+def _execute(args: tuple[Run, Path]) -> dict:
+    run, out_dir = args
+    return run.execute(out_dir)
+
+
+@dataclass(frozen=True)
+class Reproduction:
+    runs: Callable[..., list[Run]]
+    report: Callable[[dict[str, dict], Path], Path]
+    description: str = ""
+
+    def execute(
+        self, runs: list[Run], out_dir: Path, *, jobs: int = 2, progress: Callable | None = None
+    ) -> Path:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        results: dict[str, dict] = {}
+        tasks = [(r, out_dir) for r in runs]
+        if jobs == 1:
+            iterator = map(_execute, tasks)
+            pool = None
+        else:
+            pool = ProcessPoolExecutor(max_workers=jobs)
+            iterator = pool.map(_execute, tasks)
+        try:
+            for k, (run, metrics) in enumerate(zip(runs, iterator, strict=True)):
+                results[run.label] = metrics
+                if progress is not None:
+                    progress(k + 1, len(runs))
+        finally:
+            if pool is not None:
+                pool.shutdown(cancel_futures=True)
+        return self.report(results, out_dir)
+
+
+# ---------------------------------------------------------------------------------- ch. 4
+PATHS = ("sine", "road", "semicircle")
+SIZES = (3, 5, 6)
+SPEEDS = (0.7, 0.8, 0.95)
+THESIS_TABLE_4_2 = {"sine": (1.0, 1.19, 1.37), "road": (1.0, 1.17, 1.28), "semicircle": (1.0, 1.26, 1.36)}
+THESIS_TABLE_4_3 = {"sine": (0.94, 0.87, 0.91), "road": (0.90, 0.85, 0.83), "semicircle": (0.91, 0.87, 0.88)}
+THESIS_SPEED_ETA = (0.90, 0.86, 0.82)
+
+
+def ch4_runs(*, quick: bool = False) -> list[Run]:
+    """Tables 4.2/4.3 (3 paths x N in {3, 5, 6}) and the leader-speed study, over seeds.
+
+    The thesis ran one bandwidth draw per case; the trends here are averaged over seeds
+    0..4 (one with --quick) so they do not hinge on a single random field.
+    """
+    seeds = range(1 if quick else 5)
+    runs = [
+        Run(f"{path}_n{n}_seed{s}", f"ch4_{path}_n{n}", (f"seed={s}",), keep_folder=s == 0)
+        for path in PATHS
+        for n in SIZES
+        for s in seeds
+    ]
+    runs += [
+        Run(f"speed{v:.2f}_seed{s}", "ch4_sine_n5", (f"seed={s}", f"nmpc.leader_uxy_max_mps={v}"))
+        for v in SPEEDS
+        if v != 0.7
+        for s in seeds
+    ]
+    return runs
+
+
+def _stat(values: list[float]) -> str:
+    a = np.asarray(values, dtype=float)
+    return f"{a.mean():.2f}" if len(a) == 1 else f"{a.mean():.2f} ± {a.std(ddof=1):.2f}"
+
+
+def ch4_report(results: dict[str, dict], out_dir: Path) -> Path:
+    """Write report.md (Tables 4.2, 4.3, speed study, invariants) and its plots."""
+    from mascot.plots.coverage import plot_ch4_summary
+
+    seeds = sorted({int(k.rsplit("seed", 1)[1]) for k in results})
+
+    def metric(label: str, key: str) -> list[float]:
+        return [results[f"{label}_seed{s}"][key] for s in seeds if f"{label}_seed{s}" in results]
+
+    area = {p: [metric(f"{p}_n{n}", "covered_area_m2") for n in SIZES] for p in PATHS}
+    norm = {p: [list(np.array(a) / np.array(area[p][0])) for a in area[p]] for p in PATHS}
+    eta = {p: [metric(f"{p}_n{n}", "efficiency_eta") for n in SIZES] for p in PATHS}
+    speed_eta = [metric("sine_n5" if v == 0.7 else f"speed{v:.2f}", "efficiency_eta") for v in SPEEDS]
+    lines = [
+        "# Thesis ch. 4 reproduced",
+        "",
+        f"Command: `mascot reproduce ch4{' --quick' if len(seeds) == 1 else ''}`; "
+        f"seeds {seeds[0]}..{seeds[-1]} (mean ± sample std over seeds where there are several).",
+        "Our areas, aperture and bandwidth draws differ from the thesis' (which it does not give),",
+        "so the absolute numbers differ; the trends are the claims.",
+        "",
+        "## Table 4.2: total scanned area normalised by N = 3 (ours | thesis)",
+        "",
+        "| path | N = 3 | N = 5 | N = 6 | area N = 3 (m²) |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for p in PATHS:
+        cells = [f"{_stat(norm[p][i])} \\| {THESIS_TABLE_4_2[p][i]:.2f}" for i in range(3)]
+        lines.append(f"| {p} | " + " | ".join(cells) + f" | {np.mean(area[p][0]):.0f} |")
+    lines += [
+        "",
+        "## Table 4.3: efficiency eta = 1 - T_S / T_tot, Eq. (4.20) (ours | thesis)",
+        "",
+        "| path | N = 3 | N = 5 | N = 6 |",
+        "| --- | --- | --- | --- |",
+    ]
+    for p in PATHS:
+        cells = [f"{_stat(eta[p][i])} \\| {THESIS_TABLE_4_3[p][i]:.2f}" for i in range(3)]
+        lines.append(f"| {p} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "## Leader speed limit vs efficiency, N = 5, sine path (Sec. 4.6)",
+        "",
+        "| leader u_xy,max (m/s) | eta ours | eta thesis |",
+        "| --- | --- | --- |",
+    ]
+    for v, e, t in zip(SPEEDS, speed_eta, THESIS_SPEED_ETA, strict=True):
+        lines.append(f"| {v:.2f} | {_stat(e)} | {t:.2f} |")
+    all_runs = list(results.values())
+    lines += [
+        "",
+        "## Invariants over all runs",
+        "",
+        f"- minimum inter-agent distance: {min(m['min_distance_m'] for m in all_runs):.3f} m "
+        f"(2 R_safe = {all_runs[0]['safety_distance_m']:.1f} m)",
+        f"- solver failures: {sum(m['solver_failures'] for m in all_runs)} of "
+        f"{sum(m['solver_calls'] for m in all_runs)} solves",
+        f"- missions completed: {sum(m['mission_complete'] for m in all_runs)} of {len(all_runs)}",
+        "- altitude RMSE after the transient (worst agent of any run): "
+        f"{max(max(m['altitude_rmse_after_transient_m']['per_agent']) for m in all_runs):.3f} m",
+        "",
+        "![summary](ch4_summary.png)",
+        "",
+        "Run folders with plots (seed 0): " + ", ".join(f"`{p}_n{n}_seed0/`" for p in PATHS for n in SIZES),
+        "",
+    ]
+    fig = plot_ch4_summary(
+        sizes=SIZES,
+        norm_area={p: [float(np.mean(v)) for v in norm[p]] for p in PATHS},
+        thesis_area=THESIS_TABLE_4_2,
+        speeds=SPEEDS,
+        speed_eta=[(float(np.mean(e)), float(np.std(e))) for e in speed_eta],
+        thesis_speed_eta=THESIS_SPEED_ETA,
+    )
+    fig.savefig(out_dir / "ch4_summary.png", dpi=130)
+    summary = {
+        "table_4_2_normalised_area": {p: [float(np.mean(v)) for v in norm[p]] for p in PATHS},
+        "table_4_3_efficiency_eta": {p: [float(np.mean(v)) for v in eta[p]] for p in PATHS},
+        "speed_study_efficiency_eta": {f"{v:.2f}": float(np.mean(e)) for v, e in zip(SPEEDS, speed_eta, strict=True)},
+        "seeds": seeds,
+    }
+    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    report = out_dir / "report.md"
+    report.write_text("\n".join(lines))
+    return report
+
+
+def ch4_backend_runs(*, quick: bool = False) -> list[Run]:
+    """Every shipped ch. 4 scenario (seed 0) with the rti and the exact backend."""
+    sizes = (3,) if quick else SIZES
+    return [
+        Run(f"{path}_n{n}_{backend}_seed0", f"ch4_{path}_n{n}", (f'nmpc.backend="{backend}"',))
+        for path in PATHS
+        for n in sizes
+        for backend in ("rti", "exact")
+    ]
+
+
+def ch4_backend_report(results: dict[str, dict], out_dir: Path) -> Path:
+    """How close the RTI closed loop stays to the converged (exact) one, per scenario."""
+    keys = ("covered_area_m2", "efficiency_eta", "mission_time_s", "min_distance_m", "solve_ms_median")
+    lines = [
+        "# Ch. 4: RTI (one SQP iteration per sample) vs exact (IPOPT to convergence)",
+        "",
+        "Command: `mascot reproduce ch4-backends`. Each cell: rti / exact.",
+        "",
+        "| scenario | covered area (m²) | eta | mission time (s) | min distance (m) | solve median (ms) |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    labels = sorted({k.removesuffix("_rti_seed0").removesuffix("_exact_seed0") for k in results})
+    for label in labels:
+        rti, exact = results[f"{label}_rti_seed0"], results[f"{label}_exact_seed0"]
+        cells = [f"{rti[k]:.4g} / {exact[k]:.4g}" for k in keys]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    area_gap = [
+        abs(results[f"{lb}_rti_seed0"]["covered_area_m2"] / results[f"{lb}_exact_seed0"]["covered_area_m2"] - 1)
+        for lb in labels
+    ]
+    lines += ["", f"Largest relative covered-area difference: {100 * max(area_gap):.1f} %.", ""]
+    report = out_dir / "report.md"
+    report.write_text("\n".join(lines))
+    return report
+
+
+REPRODUCTIONS: dict[str, Reproduction] = {
+    "ch4": Reproduction(runs=ch4_runs, report=ch4_report, description="Tables 4.2, 4.3, speed study"),
+    "ch4-backends": Reproduction(
+        runs=ch4_backend_runs, report=ch4_backend_report, description="rti vs exact closed loops"
+    ),
+}

@@ -1,0 +1,64 @@
+"""Shared fixtures for the CLI integration tests: run the installed `mascot` console script."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+
+RunMascot = Callable[..., subprocess.CompletedProcess[str]]
+
+
+def _cli_env() -> dict[str, str]:
+    """The environment users get, minus anything that would colour or wrap rich's output."""
+    env = dict(os.environ)
+    for key in ("FORCE_COLOR", "TTY_COMPATIBLE", "TTY_INTERACTIVE"):
+        env.pop(key, None)
+    env.update({"NO_COLOR": "1", "COLUMNS": "200", "MPLBACKEND": "Agg"})
+    return env
+
+
+@pytest.fixture(scope="session")
+def mascot_bin() -> Path:
+    """The `mascot` console script of the venv running the tests."""
+    path = Path(sys.executable).parent / "mascot"
+    if not path.exists():
+        pytest.skip(f"console script {path} is not installed")
+    return path
+
+
+@pytest.fixture(scope="session")
+def mascot_argv(mascot_bin: Path) -> Callable[..., list[str]]:
+    """argv for `mascot *args` (for tests that start several processes at once)."""
+
+    def argv(*args: str | Path) -> list[str]:
+        return [str(mascot_bin), *(str(a) for a in args)]
+
+    return argv
+
+
+@pytest.fixture(scope="session")
+def cli_env() -> dict[str, str]:
+    return _cli_env()
+
+
+@pytest.fixture(scope="session")
+def mascot(mascot_argv: Callable[..., list[str]], cli_env: dict[str, str]) -> RunMascot:
+    """Run `mascot *args` as a subprocess in `cwd` and return the completed process."""
+
+    def run(*args: str | Path, cwd: Path, timeout: float = 120) -> subprocess.CompletedProcess[str]:
+        return subprocess.run(
+            mascot_argv(*args),
+            cwd=cwd,
+            env=cli_env,
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+            check=False,
+        )
+
+    return run
