@@ -30,18 +30,38 @@ def benchmarks(quick: bool = False) -> list[BenchRow]:
     rti_ms, ts_ms = _solve_ms("rti", 30.0 if quick else 120.0)
     exact_ms, _ = _solve_ms("exact", 10.0 if quick else 30.0)
     rows = [
-        BenchRow("NMPC solve per agent, rti (N=5 sine)", f"{rti_ms:.3f} ms", f"Ts = {ts_ms:.0f} ms",
-                 rti_ms / ts_ms, "<= 0.5 ms", rti_ms <= 0.5),
-        BenchRow("NMPC solve per agent, rti vs exact", f"{rti_ms:.3f} ms", f"exact {exact_ms:.3f} ms",
-                 rti_ms / exact_ms, "< 1 (rti faster)", rti_ms < exact_ms),
+        BenchRow(
+            "NMPC solve per agent, rti (N=5 sine)",
+            f"{rti_ms:.3f} ms",
+            f"Ts = {ts_ms:.0f} ms",
+            rti_ms / ts_ms,
+            "<= 0.5 ms",
+            rti_ms <= 0.5,
+        ),
+        BenchRow(
+            "NMPC solve per agent, rti vs exact",
+            f"{rti_ms:.3f} ms",
+            f"exact {exact_ms:.3f} ms",
+            rti_ms / exact_ms,
+            "< 1 (rti faster)",
+            rti_ms < exact_ms,
+        ),
     ]
-    sc = load_scenario(EXPERIMENTS_DIR / "ch4_sine_n6.toml", ["simulation.max_time_s=60"] if quick else [])
+    sc = load_scenario(
+        EXPERIMENTS_DIR / "ch4_sine_n6.toml", ["simulation.max_time_s=60"] if quick else []
+    )
     t0 = time.perf_counter()
     out = simulate(sc)
     wall = time.perf_counter() - t0
     mission = float(out.result.time[-1])
     rows.append(
-        BenchRow("N=6 sine mission, real-time factor", f"wall {wall:.1f} s", f"mission {mission:.0f} s",
-                 mission / wall, ">= 5x real time", mission / wall >= 5.0)
+        BenchRow(
+            "N=6 sine mission, real-time factor",
+            f"wall {wall:.1f} s",
+            f"mission {mission:.0f} s",
+            mission / wall,
+            ">= 5x real time",
+            mission / wall >= 5.0,
+        )
     )
     return rows

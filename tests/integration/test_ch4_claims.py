@@ -47,7 +47,9 @@ def test_every_agent_tracks_its_altitude_after_the_transient(study):
     steep it changes faster than |u_z| <= 0.1 m/s allows, so "almost perfect" is read as an
     RMSE below 0.5 m for the median agent and below 1 m (1/6 of the 6 m range) for every agent."""
     _, metrics = study
-    rmse = np.concatenate([m["altitude_rmse_after_transient_m"]["per_agent"] for m in metrics.values()])
+    rmse = np.concatenate(
+        [m["altitude_rmse_after_transient_m"]["per_agent"] for m in metrics.values()]
+    )
     overall = np.array([m["altitude_rmse_m"]["overall"] for m in metrics.values()])
     assert np.median(rmse) <= 0.5
     assert rmse.max() <= 1.0

@@ -109,7 +109,9 @@ BAD_INPUT = [
     pytest.param(
         "default", ["simulation.ts_s=-0.1"], ["simulation.ts_s", "-0.1"], id="ts-negative"
     ),
-    pytest.param("default", ['path.kind="zigzag"'], ["path.kind", "zigzag"], id="unknown-path-kind"),
+    pytest.param(
+        "default", ['path.kind="zigzag"'], ["path.kind", "zigzag"], id="unknown-path-kind"
+    ),
     pytest.param("default", ["nmpc"], ["--set", "nmpc", "KEY=VALUE"], id="set-without-equals"),
     pytest.param("default", ["=3"], ["--set", "KEY=VALUE"], id="set-empty-key"),
     pytest.param("default", ["nmpc..np=3"], ["--set", "nmpc..np"], id="set-empty-key-part"),

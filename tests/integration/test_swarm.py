@@ -35,8 +35,12 @@ def short(n: int, seconds: float, *extra: str):
 def test_invariants_hold_on_random_missions(n, seed, path, speed):
     sc = load_scenario(
         EXPERIMENTS_DIR / f"{path}.toml",
-        [f"swarm.n_agents={n}", f"seed={seed}", "simulation.max_time_s=40",
-         f"nmpc.leader_uxy_max_mps={speed}"],
+        [
+            f"swarm.n_agents={n}",
+            f"seed={seed}",
+            "simulation.max_time_s=40",
+            f"nmpc.leader_uxy_max_mps={speed}",
+        ],
     )
     r = simulate(sc).result
     u = r.inputs

@@ -12,8 +12,15 @@ from mascot.errors import SolverFallbackWarning
 
 N = 4
 COMMON = dict(
-    n_agents=N, ts=0.1, n_p=5, n_c=2, r_overlap=0.4, r_safe=2.0, tan_half_aperture=1.0,
-    smooth_eps=0.05, collision_penalty=1000.0,
+    n_agents=N,
+    ts=0.1,
+    n_p=5,
+    n_c=2,
+    r_overlap=0.4,
+    r_safe=2.0,
+    tan_half_aperture=1.0,
+    smooth_eps=0.05,
+    collision_penalty=1000.0,
 )
 LEADER_LIMITS = AgentLimits(uxy_max=0.7, uz_max=0.1, du_max=0.1, z_min=4.0, z_max=10.0)
 FOLLOWER_LIMITS = AgentLimits(uxy_max=1.0, uz_max=0.1, du_max=0.1, z_min=4.0, z_max=10.0)
@@ -29,7 +36,9 @@ def follower(backend="rti"):
 
 def follower_params(ctrl, s0, others, weights=(0.5, 1.5, 0.001, 0.001, 0.0)):
     mask = np.r_[1.0, np.zeros(N - 2)]
-    return ctrl.parameters(np.asarray(s0, float), 7.0, np.array(weights), others=others, neighbour_mask=mask)
+    return ctrl.parameters(
+        np.asarray(s0, float), 7.0, np.array(weights), others=others, neighbour_mask=mask
+    )
 
 
 def static_others(points):
@@ -75,7 +84,9 @@ def test_leader_in_recovery_brakes_to_a_stop():
         u, _ = ctrl.compute(ctrl.parameters(s0, 6.0, np.array([1.5, 5, 1e-3, 1e-3]), path_ref=ref))
     assert np.linalg.norm(u[:2]) > 0.5
     for _ in range(60):  # J_1,S (4.16): no path term
-        u, _ = ctrl.compute(ctrl.parameters(s0, 6.0, np.array([0.0, 0.5, 1e-3, 1e-3]), path_ref=ref))
+        u, _ = ctrl.compute(
+            ctrl.parameters(s0, 6.0, np.array([0.0, 0.5, 1e-3, 1e-3]), path_ref=ref)
+        )
     assert np.linalg.norm(u[:2]) < 0.02  # 2 cm/s: stopped, waiting for the followers
 
 
@@ -135,3 +146,15 @@ def test_failed_solve_falls_back_to_shifted_plan_then_brakes_and_warns_once():
     du = np.diff(np.vstack([u1, inputs]), axis=0)
     assert np.all(np.abs(du) <= 0.1 + 1e-12)
     assert_allclose(inputs[-1], 0.0, atol=1e-12)
+
+
+def test_rti_iterated_converges_to_the_exact_nlp_solution():
+    """SQP iterations of the RTI backend reach IPOPT's optimum of the same follower NLP."""
+    from mascot.controllers.nmpc import ExactSolver, RtiSolver
+    from mascot.testing import check_backends_agree
+
+    ctrl = follower()
+    others = static_others([[10.0, 10.0, 6.0], [16.0, 16.0, 7.0], [4.0, 16.0, 5.0]])
+    p = follower_params(ctrl, [14.0, 9.0, 6.0], others)
+    w = check_backends_agree(ctrl.problem, RtiSolver, ExactSolver, np.zeros(ctrl.problem.n_w), p)
+    assert np.all(np.abs(w[:2]) <= 1.0 + 1e-6)

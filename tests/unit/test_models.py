@@ -17,7 +17,7 @@ finite = st.floats(-100, 100, allow_nan=False)
 
 @settings(max_examples=50, deadline=None)
 @given(st.lists(finite, min_size=6, max_size=6), st.floats(0.01, 1.0))
-def test_single_integrator_numpy_and_casadi_agree(values, ts):
+def test_single_integrator_numpy_and_casadi_agree_on_hypothesis_draws(values, ts):
     s, u = np.array(values[:3]), np.array(values[3:])
     sym_s, sym_u = ca.SX.sym("s", 3), ca.SX.sym("u", 3)
     f = ca.Function("f", [sym_s, sym_u], [single_integrator_step_casadi(sym_s, sym_u, ts=ts)])
@@ -25,7 +25,9 @@ def test_single_integrator_numpy_and_casadi_agree(values, ts):
 
 
 def test_single_integrator_is_eq_4_1():
-    assert_allclose(single_integrator_step([1.0, 2.0, 3.0], [1.0, -1.0, 0.5], ts=0.1), [1.1, 1.9, 3.05])
+    assert_allclose(
+        single_integrator_step([1.0, 2.0, 3.0], [1.0, -1.0, 0.5], ts=0.1), [1.1, 1.9, 3.05]
+    )
 
 
 def test_footprint_side_is_eq_4_8():
@@ -38,7 +40,9 @@ def test_footprint_side_is_eq_4_8():
 
 @settings(max_examples=30, deadline=None)
 @given(
-    st.lists(st.tuples(st.floats(-20, 20), st.floats(-20, 20), st.floats(4, 10)), min_size=2, max_size=2),
+    st.lists(
+        st.tuples(st.floats(-20, 20), st.floats(-20, 20), st.floats(4, 10)), min_size=2, max_size=2
+    ),
 )
 def test_swept_footprint_contains_every_intermediate_square(pair):
     """conv(A u B) is exactly the area swept by the linearly moving, scaling square."""
@@ -47,9 +51,7 @@ def test_swept_footprint_contains_every_intermediate_square(pair):
     for t in np.linspace(0, 1, 11):
         sq = footprint_polygons(((1 - t) * a + t * b)[None], aperture_deg=90.0)[0]
         assert hull.buffer(1e-9).contains(sq)
-    union = shapely.union_all(
-        footprint_polygons(np.linspace(a, b, 400), aperture_deg=90.0)
-    )
+    union = shapely.union_all(footprint_polygons(np.linspace(a, b, 400), aperture_deg=90.0))
     # 400 intermediate squares fill the hull up to slivers of ~1/400 of the motion.
     assert union.area <= hull.area + 1e-9
     assert union.area >= hull.area * 0.99
@@ -114,3 +116,15 @@ def test_road_corners_are_tangent_continuous():
     assert turn.max() < 2.0  # no kink: at most 2 degrees between 0.25 m apart samples
     # The bend replaces two 15 m legs by a curve longer than their chord 15 sqrt(2).
     assert 70 + 15 * np.sqrt(2) < p.length < 100
+
+
+def test_single_integrator_twin_conformance():
+    from mascot.testing import check_casadi_twin
+
+    check_casadi_twin(
+        single_integrator_step,
+        single_integrator_step_casadi,
+        (3, 3),
+        rng=np.random.default_rng(1),
+        ts=0.1,
+    )

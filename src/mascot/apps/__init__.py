@@ -1,1 +1,1 @@
-"""mascot.apps."""
+"""The command line and the library calls behind it (run, reproduce, bench)."""

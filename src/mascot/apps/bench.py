@@ -28,7 +28,9 @@ class BenchRow:
     ok: bool
 
 
-def run_benchmarks(*, quick: bool = False, console=None, directory: Path = BENCHMARKS_DIR) -> list[BenchRow]:
+def run_benchmarks(
+    *, quick: bool = False, console=None, directory: Path = BENCHMARKS_DIR
+) -> list[BenchRow]:
     scripts = sorted(directory.glob("bench_*.py"))
     if not scripts:
         raise ConfigError(f"benchmarks: no bench_*.py in {directory} (run from a mascot checkout)")

@@ -33,7 +33,9 @@ out = Console()
 
 SetOption = Annotated[
     list[str] | None,
-    typer.Option("--set", help="Override a scenario key, e.g. --set swarm.n_agents=6 (repeatable)."),
+    typer.Option(
+        "--set", help="Override a scenario key, e.g. --set swarm.n_agents=6 (repeatable)."
+    ),
 ]
 QuietOption = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar or summary.")]
 
@@ -49,7 +51,12 @@ def progress_bar(description: str, total: float, *, quiet: bool) -> Iterator:
     if quiet:
         yield None
         return
-    columns = [TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[info]}"), TimeElapsedColumn()]
+    columns = [
+        TextColumn("{task.description}"),
+        BarColumn(),
+        TextColumn("{task.fields[info]}"),
+        TimeElapsedColumn(),
+    ]
     with Progress(*columns, console=console, transient=True) as bar:
         task = bar.add_task(description, total=total, info="")
 
@@ -75,7 +82,9 @@ def _summary(metrics: dict) -> Table:
 @app.command()
 def run(
     scenario: Annotated[Path, typer.Argument(help="Scenario TOML file (see `mascot list`).")],
-    out_dir: Annotated[Path | None, typer.Option("--out", help="Output folder [out/<scenario>].")] = None,
+    out_dir: Annotated[
+        Path | None, typer.Option("--out", help="Output folder [out/<scenario>].")
+    ] = None,
     overrides: SetOption = None,
     animate: Annotated[bool, typer.Option("--animate", help="Also write mission.gif.")] = False,
     no_plots: Annotated[bool, typer.Option("--no-plots", help="Skip the PNG plots.")] = False,
@@ -93,7 +102,11 @@ def run(
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
                 result = run_scenario(
-                    sc, target, progress=update, plots=False if no_plots else None, animate=animate or None
+                    sc,
+                    target,
+                    progress=update,
+                    plots=False if no_plots else None,
+                    animate=animate or None,
                 )
     except ConfigError as err:
         raise _fail(str(err)) from None
@@ -112,15 +125,18 @@ def validate(
     overrides: SetOption = None,
 ) -> None:
     """Check a scenario file (and overrides) without running it."""
-    from mascot.scenarios.build import build_swarm_mission
+    from mascot.scenarios.build import check_geometry
     from mascot.scenarios.loading import load_scenario
 
     try:
         sc = load_scenario(scenario, overrides)
-        build_swarm_mission(sc)  # geometric checks (path inside the area, start positions)
+        check_geometry(sc)
     except ConfigError as err:
         raise _fail(str(err)) from None
-    out.print(f"{escape(str(scenario))}: valid ({sc.kind}/{sc.strategy}, {sc.swarm.n_agents} agents, {sc.path.kind} path)")
+    out.print(
+        f"{escape(str(scenario))}: valid ({sc.kind}/{sc.strategy}, "
+        f"{sc.swarm.n_agents} agents, {sc.path.kind} path)"
+    )
 
 
 @app.command(name="list")
@@ -140,7 +156,9 @@ def list_scenarios() -> None:
 @app.command()
 def reproduce(
     chapter: Annotated[str, typer.Argument(help="Which thesis results: ch4.")],
-    out_dir: Annotated[Path | None, typer.Option("--out", help="Output folder [out/reproduce_<chapter>].")] = None,
+    out_dir: Annotated[
+        Path | None, typer.Option("--out", help="Output folder [out/reproduce_<chapter>].")
+    ] = None,
     quick: Annotated[bool, typer.Option("--quick", help="Fewer seeds (1 instead of 5).")] = False,
     jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, help="Parallel processes.")] = 2,
     quiet: QuietOption = False,
@@ -149,7 +167,9 @@ def reproduce(
     from mascot.apps.reproduce import REPRODUCTIONS
 
     if chapter not in REPRODUCTIONS:
-        raise _fail(f"chapter: {chapter!r} has no reproduction; allowed: {', '.join(REPRODUCTIONS)}")
+        raise _fail(
+            f"chapter: {chapter!r} has no reproduction; allowed: {', '.join(REPRODUCTIONS)}"
+        )
     target = out_dir or Path("out") / f"reproduce_{chapter}"
     plan = REPRODUCTIONS[chapter]
     try:
@@ -178,7 +198,14 @@ def bench(
     failed = False
     for row in rows:
         failed |= not row.ok
-        table.add_row(row.name, row.measured, row.baseline, f"{row.ratio:.3g}", row.target, "yes" if row.ok else "NO")
+        table.add_row(
+            row.name,
+            row.measured,
+            row.baseline,
+            f"{row.ratio:.3g}",
+            row.target,
+            "yes" if row.ok else "NO",
+        )
     out.print(table)
     raise typer.Exit(code=1 if failed else 0)
 

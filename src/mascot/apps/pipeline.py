@@ -11,6 +11,7 @@ import os
 import shutil
 import tempfile
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 from pydantic import BaseModel
@@ -27,13 +28,13 @@ __all__ = ["RunOutput", "run_scenario", "simulate"]
 ProgressCallback = Callable[[float, float], None]
 
 
+@dataclass
 class RunOutput:
     """What a run produced: the result container, its metrics, and where they were written."""
 
-    def __init__(self, result: SwarmResult, metrics: dict, out_dir: Path | None) -> None:
-        self.result = result
-        self.metrics = metrics
-        self.out_dir = out_dir
+    result: SwarmResult
+    metrics: dict
+    out_dir: Path | None = None
 
 
 def simulate(scenario: BaseModel, progress: ProgressCallback | None = None) -> RunOutput:
@@ -46,7 +47,7 @@ def simulate(scenario: BaseModel, progress: ProgressCallback | None = None) -> R
         result, actuation_edges=mission.actuation_edges, transient_s=scenario.metrics.transient_s
     )
     metrics = {"scenario": scenario.name, "seed": scenario.seed, **metrics}
-    return RunOutput(result, metrics, None)
+    return RunOutput(result, metrics)
 
 
 def run_scenario(
@@ -63,7 +64,9 @@ def run_scenario(
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
     try:
-        (tmp / "metrics.json").write_text(json.dumps(output.metrics, indent=2, allow_nan=False) + "\n")
+        (tmp / "metrics.json").write_text(
+            json.dumps(output.metrics, indent=2, allow_nan=False) + "\n"
+        )
         (tmp / "scenario.resolved.toml").write_text(scenario_to_toml(scenario))
         output.result.save(tmp / "trace.npz")
         want_plots = scenario.output.plots if plots is None else plots

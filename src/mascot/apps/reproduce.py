@@ -86,8 +86,16 @@ class Reproduction:
 PATHS = ("sine", "road", "semicircle")
 SIZES = (3, 5, 6)
 SPEEDS = (0.7, 0.8, 0.95)
-THESIS_TABLE_4_2 = {"sine": (1.0, 1.19, 1.37), "road": (1.0, 1.17, 1.28), "semicircle": (1.0, 1.26, 1.36)}
-THESIS_TABLE_4_3 = {"sine": (0.94, 0.87, 0.91), "road": (0.90, 0.85, 0.83), "semicircle": (0.91, 0.87, 0.88)}
+THESIS_TABLE_4_2 = {
+    "sine": (1.0, 1.19, 1.37),
+    "road": (1.0, 1.17, 1.28),
+    "semicircle": (1.0, 1.26, 1.36),
+}
+THESIS_TABLE_4_3 = {
+    "sine": (0.94, 0.87, 0.91),
+    "road": (0.90, 0.85, 0.83),
+    "semicircle": (0.91, 0.87, 0.88),
+}
 THESIS_SPEED_ETA = (0.90, 0.86, 0.82)
 
 
@@ -130,7 +138,9 @@ def ch4_report(results: dict[str, dict], out_dir: Path) -> Path:
     area = {p: [metric(f"{p}_n{n}", "covered_area_m2") for n in SIZES] for p in PATHS}
     norm = {p: [list(np.array(a) / np.array(area[p][0])) for a in area[p]] for p in PATHS}
     eta = {p: [metric(f"{p}_n{n}", "efficiency_eta") for n in SIZES] for p in PATHS}
-    speed_eta = [metric("sine_n5" if v == 0.7 else f"speed{v:.2f}", "efficiency_eta") for v in SPEEDS]
+    speed_eta = [
+        metric("sine_n5" if v == 0.7 else f"speed{v:.2f}", "efficiency_eta") for v in SPEEDS
+    ]
     lines = [
         "# Thesis ch. 4 reproduced",
         "",
@@ -181,7 +191,8 @@ def ch4_report(results: dict[str, dict], out_dir: Path) -> Path:
         "",
         "![summary](ch4_summary.png)",
         "",
-        "Run folders with plots (seed 0): " + ", ".join(f"`{p}_n{n}_seed0/`" for p in PATHS for n in SIZES),
+        "Run folders with plots (seed 0): "
+        + ", ".join(f"`{p}_n{n}_seed0/`" for p in PATHS for n in SIZES),
         "",
     ]
     fig = plot_ch4_summary(
@@ -196,7 +207,9 @@ def ch4_report(results: dict[str, dict], out_dir: Path) -> Path:
     summary = {
         "table_4_2_normalised_area": {p: [float(np.mean(v)) for v in norm[p]] for p in PATHS},
         "table_4_3_efficiency_eta": {p: [float(np.mean(v)) for v in eta[p]] for p in PATHS},
-        "speed_study_efficiency_eta": {f"{v:.2f}": float(np.mean(e)) for v, e in zip(SPEEDS, speed_eta, strict=True)},
+        "speed_study_efficiency_eta": {
+            f"{v:.2f}": float(np.mean(e)) for v, e in zip(SPEEDS, speed_eta, strict=True)
+        },
         "seeds": seeds,
     }
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
@@ -218,13 +231,20 @@ def ch4_backend_runs(*, quick: bool = False) -> list[Run]:
 
 def ch4_backend_report(results: dict[str, dict], out_dir: Path) -> Path:
     """How close the RTI closed loop stays to the converged (exact) one, per scenario."""
-    keys = ("covered_area_m2", "efficiency_eta", "mission_time_s", "min_distance_m", "solve_ms_median")
+    keys = (
+        "covered_area_m2",
+        "efficiency_eta",
+        "mission_time_s",
+        "min_distance_m",
+        "solve_ms_median",
+    )
     lines = [
         "# Ch. 4: RTI (one SQP iteration per sample) vs exact (IPOPT to convergence)",
         "",
         "Command: `mascot reproduce ch4-backends`. Each cell: rti / exact.",
         "",
-        "| scenario | covered area (m²) | eta | mission time (s) | min distance (m) | solve median (ms) |",
+        "| scenario | covered area (m²) | eta | mission time (s) | min distance (m) "
+        "| solve median (ms) |",
         "| --- | --- | --- | --- | --- | --- |",
     ]
     labels = sorted({k.removesuffix("_rti_seed0").removesuffix("_exact_seed0") for k in results})
@@ -233,7 +253,11 @@ def ch4_backend_report(results: dict[str, dict], out_dir: Path) -> Path:
         cells = [f"{rti[k]:.4g} / {exact[k]:.4g}" for k in keys]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     area_gap = [
-        abs(results[f"{lb}_rti_seed0"]["covered_area_m2"] / results[f"{lb}_exact_seed0"]["covered_area_m2"] - 1)
+        abs(
+            results[f"{lb}_rti_seed0"]["covered_area_m2"]
+            / results[f"{lb}_exact_seed0"]["covered_area_m2"]
+            - 1
+        )
         for lb in labels
     ]
     lines += ["", f"Largest relative covered-area difference: {100 * max(area_gap):.1f} %.", ""]
@@ -243,7 +267,9 @@ def ch4_backend_report(results: dict[str, dict], out_dir: Path) -> Path:
 
 
 REPRODUCTIONS: dict[str, Reproduction] = {
-    "ch4": Reproduction(runs=ch4_runs, report=ch4_report, description="Tables 4.2, 4.3, speed study"),
+    "ch4": Reproduction(
+        runs=ch4_runs, report=ch4_report, description="Tables 4.2, 4.3, speed study"
+    ),
     "ch4-backends": Reproduction(
         runs=ch4_backend_runs, report=ch4_backend_report, description="rti vs exact closed loops"
     ),

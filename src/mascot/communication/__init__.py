@@ -1,1 +1,1 @@
-"""mascot.communication."""
+"""Graphs, consensus and formation laws (later: triggers and transports)."""

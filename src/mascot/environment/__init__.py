@@ -1,1 +1,1 @@
-"""mascot.environment."""
+"""Target areas and bandwidth fields (later: load/PV/wind profiles)."""

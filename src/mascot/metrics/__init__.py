@@ -1,1 +1,1 @@
-"""mascot.metrics."""
+"""Pure functions of a result: coverage, efficiency, distances, solver statistics."""

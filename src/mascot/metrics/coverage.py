@@ -1,8 +1,8 @@
 """Metrics of a swarm coverage mission: pure functions of a `SwarmResult`.
 
 `swarm_metrics` returns the dictionary written to `metrics.json`: stable snake_case keys with
-their unit in the name; a value that is undefined (an RMSE over no sample) is None (JSON null). All values are deterministic functions of the trace except the
-wall-clock ones listed in `TIMING_KEYS`.
+their unit in the name; a value that is undefined (an RMSE over no sample) is None (JSON null).
+All values are deterministic functions of the trace except the wall-clock ones in `TIMING_KEYS`.
 """
 
 from __future__ import annotations
@@ -27,7 +27,9 @@ TIMING_KEYS = ("solve_ms_median", "solve_ms_p95", "solve_ms_max")
 
 def covered_region(result: SwarmResult) -> shapely.Geometry:
     """Union of all footprints over the mission (exact for the piecewise-linear motion)."""
-    return shapely.union_all(swept_footprints(result.positions, aperture_deg=result.aperture_deg).ravel())
+    return shapely.union_all(
+        swept_footprints(result.positions, aperture_deg=result.aperture_deg).ravel()
+    )
 
 
 def efficiency(result: SwarmResult) -> float:

@@ -1,1 +1,1 @@
-"""mascot.models."""
+"""Pure dynamics f(x, u, *, params) with CasADi twins, and the camera footprint."""

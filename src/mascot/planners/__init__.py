@@ -1,1 +1,1 @@
-"""mascot.planners."""
+"""Leader paths (later: the online lawnmower planner and grid-formation references)."""

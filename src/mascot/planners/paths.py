@@ -35,7 +35,9 @@ class ArcLengthPath:
     def point(self, s: np.ndarray | float) -> np.ndarray:
         """Points at arc length s (clipped to [0, length]), shape (..., 2) m."""
         s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
-        return np.stack([np.interp(s, self._s, self.xy[:, 0]), np.interp(s, self._s, self.xy[:, 1])], -1)
+        return np.stack(
+            [np.interp(s, self._s, self.xy[:, 0]), np.interp(s, self._s, self.xy[:, 1])], -1
+        )
 
     @property
     def start(self) -> np.ndarray:
@@ -64,7 +66,9 @@ def sine_path(
 def semicircle_path(*, center_x: float, center_y: float, radius: float) -> ArcLengthPath:
     """Upper half circle of `radius` about the centre, travelled from its left end to its right."""
     th = np.linspace(np.pi, 0.0, _SAMPLES)
-    return ArcLengthPath(np.column_stack([center_x + radius * np.cos(th), center_y + radius * np.sin(th)]))
+    return ArcLengthPath(
+        np.column_stack([center_x + radius * np.cos(th), center_y + radius * np.sin(th)])
+    )
 
 
 def road_path(*, waypoints: np.ndarray, corner_radius: float) -> ArcLengthPath:

@@ -1,1 +1,1 @@
-"""mascot.plots."""
+"""Figures of results; the only place that imports matplotlib."""

@@ -1,1 +1,1 @@
-"""mascot.scenarios."""
+"""TOML scenario files: schemas, loading with overrides, registry, wiring."""

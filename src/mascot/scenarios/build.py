@@ -9,14 +9,19 @@ from __future__ import annotations
 import numpy as np
 
 from mascot.communication.graphs import actuation_graph
-from mascot.controllers.coverage_nmpc import AgentLimits, CoverageNmpc
+from mascot.controllers.coverage_nmpc import (
+    FOLLOWER_WEIGHT_NAMES,
+    LEADER_WEIGHT_NAMES,
+    AgentLimits,
+    CoverageNmpc,
+)
 from mascot.environment.bandwidth import BandwidthField
 from mascot.errors import ConfigError
 from mascot.planners.paths import ArcLengthPath, road_path, semicircle_path, sine_path
 from mascot.scenarios.schema import RoadPath, SemicirclePath, SinePath, SwarmPathScenario
 from mascot.simulation.swarm import SwarmMission
 
-__all__ = ["build_path", "build_swarm_mission", "initial_positions"]
+__all__ = ["build_path", "build_swarm_mission", "check_geometry", "initial_positions"]
 
 
 def build_path(cfg: SinePath | SemicirclePath | RoadPath) -> ArcLengthPath:
@@ -29,11 +34,15 @@ def build_path(cfg: SinePath | SemicirclePath | RoadPath) -> ArcLengthPath:
             periods=cfg.periods,
         )
     if isinstance(cfg, SemicirclePath):
-        return semicircle_path(center_x=cfg.center_x_m, center_y=cfg.center_y_m, radius=cfg.radius_m)
+        return semicircle_path(
+            center_x=cfg.center_x_m, center_y=cfg.center_y_m, radius=cfg.radius_m
+        )
     return road_path(waypoints=np.array(cfg.waypoints_m), corner_radius=cfg.corner_radius_m)
 
 
-def initial_positions(path: ArcLengthPath, n_agents: int, *, spacing: float, z0: float) -> np.ndarray:
+def initial_positions(
+    path: ArcLengthPath, n_agents: int, *, spacing: float, z0: float
+) -> np.ndarray:
     """Leader at the path's start, followers evenly on a circle of radius `spacing` around it.
 
     The first follower sits behind the leader (against the path direction), so the swarm starts
@@ -51,8 +60,8 @@ def _inside(xy: np.ndarray, bounds: tuple[float, float, float, float]) -> np.nda
     return (xy[:, 0] >= xmin) & (xy[:, 0] <= xmax) & (xy[:, 1] >= ymin) & (xy[:, 1] <= ymax)
 
 
-def build_swarm_mission(sc: SwarmPathScenario) -> SwarmMission:
-    """Wire a ch. 4 mission from its scenario; raises ConfigError for geometric misfits."""
+def check_geometry(sc: SwarmPathScenario) -> tuple[ArcLengthPath, np.ndarray]:
+    """The path and the start positions, after checking both lie inside the area."""
     bounds = (0.0, 0.0, sc.area.width_m, sc.area.height_m)
     path = build_path(sc.path)
     outside = ~_inside(path.xy, bounds)
@@ -62,18 +71,29 @@ def build_swarm_mission(sc: SwarmPathScenario) -> SwarmMission:
             f"path: leaves the area [0, {sc.area.width_m}] x [0, {sc.area.height_m}] m "
             f"(at x={x:.1f}, y={y:.1f}); move the path or enlarge area.width_m/area.height_m"
         )
-    n = sc.swarm.n_agents
-    pos0 = initial_positions(path, n, spacing=sc.swarm.initial_spacing_m, z0=sc.swarm.initial_altitude_m)
+    pos0 = initial_positions(
+        path, sc.swarm.n_agents, spacing=sc.swarm.initial_spacing_m, z0=sc.swarm.initial_altitude_m
+    )
     if not _inside(pos0[:, :2], bounds).all():
         raise ConfigError(
             "swarm.initial_spacing_m: followers would start outside the area; "
             "reduce it or move the path's start inside"
         )
+    return path, pos0
+
+
+def build_swarm_mission(sc: SwarmPathScenario) -> SwarmMission:
+    """Wire a ch. 4 mission from its scenario; raises ConfigError for geometric misfits."""
+    path, pos0 = check_geometry(sc)
+    bounds = (0.0, 0.0, sc.area.width_m, sc.area.height_m)
+    n = sc.swarm.n_agents
     nm, tan_half = sc.nmpc, float(np.tan(np.deg2rad(sc.camera.aperture_deg) / 2))
     z_min, z_max = sc.altitude.z_min_m, sc.altitude.z_max_m
 
     def limits(uxy: float) -> AgentLimits:
-        return AgentLimits(uxy_max=uxy, uz_max=nm.uz_max_mps, du_max=nm.du_max_mps, z_min=z_min, z_max=z_max)
+        return AgentLimits(
+            uxy_max=uxy, uz_max=nm.uz_max_mps, du_max=nm.du_max_mps, z_min=z_min, z_max=z_max
+        )
 
     controllers = [
         CoverageNmpc(
@@ -98,17 +118,13 @@ def build_swarm_mission(sc: SwarmPathScenario) -> SwarmMission:
     for i in range(1, n):
         others = [j for j in range(n) if j != i]
         masks[i] = adjacency[i, others]
-    w = nm.weights
     weights = {
-        "leader_tracking": np.array([w.leader_tracking.w_p, w.leader_tracking.w_z, w.leader_tracking.w_u, w.leader_tracking.w_du]),
-        "leader_recovery": np.array([0.0, w.leader_recovery.w_z, w.leader_recovery.w_u, w.leader_recovery.w_du]),
-        "follower_tracking": np.array(
-            [w.follower_tracking.w_l, w.follower_tracking.w_z, w.follower_tracking.w_u, w.follower_tracking.w_du, 0.0]
-        ),
-        "follower_recovery": np.array(
-            [w.follower_recovery.w_l, w.follower_recovery.w_z, 0.0, 0.0, w.follower_recovery.w_f]
-        ),
-    }
+        f"{role}_{state}": np.array(
+            [getattr(getattr(nm.weights, f"{role}_{state}"), name, 0.0) for name in names]
+        )
+        for role, names in (("leader", LEADER_WEIGHT_NAMES), ("follower", FOLLOWER_WEIGHT_NAMES))
+        for state in ("tracking", "recovery")
+    }  # a weight a cost does not have (w_p in J_1,S, w_f in J_i,T, ...) is 0
     rng = np.random.default_rng(sc.seed)
     field = BandwidthField.uniform_random(
         bounds,

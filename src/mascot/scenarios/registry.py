@@ -35,7 +35,9 @@ def scenario_model(data: dict[str, Any]) -> type[BaseModel]:
         return SCENARIO_MODELS[(kind, None)]
     strategy = data.get("strategy", strategies[0])
     if (kind, strategy) not in SCENARIO_MODELS:
-        raise ConfigError(f"strategy: {strategy!r} is not a {kind} strategy; allowed: {', '.join(strategies)}")
+        raise ConfigError(
+            f"strategy: {strategy!r} is not a {kind} strategy; allowed: {', '.join(strategies)}"
+        )
     return SCENARIO_MODELS[(kind, strategy)]
 
 

@@ -207,7 +207,8 @@ class RecoveryConfig(_Strict):
     def _hysteresis(self) -> RecoveryConfig:
         if self.exit_overlap <= self.enter_overlap:
             raise ValueError(
-                f"exit_overlap: must be > enter_overlap ({self.enter_overlap}), got {self.exit_overlap}"
+                f"exit_overlap: must be > enter_overlap ({self.enter_overlap}), "
+                f"got {self.exit_overlap}"
             )
         return self
 

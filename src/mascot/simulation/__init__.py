@@ -1,1 +1,1 @@
-"""mascot.simulation."""
+"""Closed loops and their result containers."""

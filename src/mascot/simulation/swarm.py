@@ -65,7 +65,11 @@ class SwarmMission:
     def _z_ref(self, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         b = self.field(positions[:, 0], positions[:, 1])
         z = reference_altitude(
-            b, b_min=self.b_range[0], b_max=self.b_range[1], z_min=self.z_range[0], z_max=self.z_range[1]
+            b,
+            b_min=self.b_range[0],
+            b_max=self.b_range[1],
+            z_min=self.z_range[0],
+            z_max=self.z_range[1],
         )
         return b, z
 
@@ -106,13 +110,18 @@ class SwarmMission:
                 if i == 0:
                     horizon = sigma + self.path_speed * self.ts * np.arange(1, n_p + 1)
                     p = ctrl.parameters(
-                        pos[0], z_ref[0], self.weights[f"leader_{state}"],
+                        pos[0],
+                        z_ref[0],
+                        self.weights[f"leader_{state}"],
                         path_ref=self.path.point(horizon),
                     )
                 else:
                     p = ctrl.parameters(
-                        pos[i], z_ref[i], self.weights[f"follower_{state}"],
-                        others=shifted[others_idx[i]], neighbour_mask=self.neighbour_masks[i],
+                        pos[i],
+                        z_ref[i],
+                        self.weights[f"follower_{state}"],
+                        others=shifted[others_idx[i]],
+                        neighbour_mask=self.neighbour_masks[i],
                     )
                 t0 = time.perf_counter()
                 u[i], ok[i] = ctrl.compute(p)
@@ -150,7 +159,7 @@ class SwarmMission:
             path_ref=np.array(refs),
             solve_ms=np.array(solve_ms).reshape(-1, n),
             solver_failed=np.array(failed, dtype=bool).reshape(-1, n),
-            path_xy=self.path.xy[:: max(1, len(self.path.xy) // 1000)],
+            path_xy=self.path.xy[np.linspace(0, len(self.path.xy) - 1, 1000).astype(int)],
             area_bounds=np.array(self.area_bounds, dtype=float),
             bandwidth_grid=self.field.values,
             ts_s=self.ts,
