@@ -7,7 +7,9 @@
 
 from __future__ import annotations
 
+import os
 import time
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -20,10 +22,24 @@ from mascot.scenarios.registry import EXPERIMENTS_DIR
 def _solve_ms(backend: str, max_time_s: float) -> tuple[float, float]:
     sc = load_scenario(
         EXPERIMENTS_DIR / "ch4_sine_n5.toml",
-        [f"nmpc.backend={backend!r}".replace("'", '"'), f"simulation.max_time_s={max_time_s}"],
+        [f'nmpc.backend="{backend}"', f"simulation.max_time_s={max_time_s}"],
     )
     out = simulate(sc)
     return float(np.median(out.result.solve_ms)), sc.simulation.ts_s * 1e3
+
+
+@contextmanager
+def _one_core():
+    """Pin this process to a single CPU while measuring (Linux; elsewhere a no-op)."""
+    if not hasattr(os, "sched_setaffinity"):
+        yield
+        return
+    before = os.sched_getaffinity(0)
+    os.sched_setaffinity(0, {min(before)})
+    try:
+        yield
+    finally:
+        os.sched_setaffinity(0, before)
 
 
 def benchmarks(quick: bool = False) -> list[BenchRow]:
@@ -50,9 +66,10 @@ def benchmarks(quick: bool = False) -> list[BenchRow]:
     sc = load_scenario(
         EXPERIMENTS_DIR / "ch4_sine_n6.toml", ["simulation.max_time_s=60"] if quick else []
     )
-    t0 = time.perf_counter()
-    out = simulate(sc)
-    wall = time.perf_counter() - t0
+    with _one_core():
+        t0 = time.perf_counter()
+        out = simulate(sc)
+        wall = time.perf_counter() - t0
     mission = float(out.result.time[-1])
     rows.append(
         BenchRow(

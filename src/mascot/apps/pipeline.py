@@ -63,6 +63,9 @@ def run_scenario(
     output = simulate(scenario, progress)
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
+    umask = os.umask(0)
+    os.umask(umask)
+    tmp.chmod(0o777 & ~umask)  # mkdtemp makes it private; the result folder should not be
     try:
         (tmp / "metrics.json").write_text(
             json.dumps(output.metrics, indent=2, allow_nan=False) + "\n"
