@@ -66,15 +66,23 @@ def progress_bar(description: str, total: float, *, quiet: bool) -> Iterator:
         yield update
 
 
+def _flatten(metrics: dict, prefix: str = "") -> Iterator[tuple[str, object]]:
+    for key, value in metrics.items():
+        if isinstance(value, dict):
+            yield from _flatten(value, f"{prefix}{key}.")
+        else:
+            yield f"{prefix}{key}", value
+
+
 def _summary(metrics: dict) -> Table:
     table = Table(show_header=True, header_style="bold")
     table.add_column("metric")
     table.add_column("value", justify="right")
-    for key, value in metrics.items():
-        if isinstance(value, dict):
-            value = value.get("overall", value)
+    for key, value in _flatten(metrics):
         if isinstance(value, float):
             value = f"{value:.4g}"
+        elif isinstance(value, list):
+            value = ", ".join(f"{v:.3g}" for v in value)
         table.add_row(key, str(value))
     return table
 
