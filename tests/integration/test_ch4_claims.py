@@ -50,10 +50,12 @@ def test_every_agent_tracks_its_altitude_after_the_transient(study):
     rmse = np.concatenate(
         [m["altitude_rmse_after_transient_m"]["per_agent"] for m in metrics.values()]
     )
-    overall = np.array([m["altitude_rmse_m"]["overall"] for m in metrics.values()])
+    with_transient = [m["altitude_rmse_m"]["overall"] for m in metrics.values()]
+    after = [m["altitude_rmse_after_transient_m"]["overall"] for m in metrics.values()]
     assert np.median(rmse) <= 0.5
     assert rmse.max() <= 1.0
-    assert np.all(rmse < overall.max())  # after the transient is better than with it
+    # The start-up climb from 6 m dominates the error: it shrinks once it is over.
+    assert np.median(after) < np.median(with_transient)
 
 
 def test_no_collision_and_no_failure_in_any_shipped_scenario(study):
