@@ -84,7 +84,7 @@ def test_leader_tracks_the_path_and_recovery_freezes_progress():
 def test_result_round_trips_through_npz(tmp_path):
     r = short(3, 5).result
     r.save(tmp_path / "trace.npz")
-    back = SwarmResult.load(tmp_path / "trace.npz")
+    back = SwarmResult.read(tmp_path / "trace.npz")
     for name in ("positions", "inputs", "z_ref", "recovery", "path_ref", "bandwidth_grid"):
         assert_array_equal(getattr(back, name), getattr(r, name))
     assert back.ts_s == r.ts_s and back.mission_complete == r.mission_complete

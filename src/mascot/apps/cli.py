@@ -100,13 +100,14 @@ def run(
     quiet: QuietOption = False,
 ) -> None:
     """Run a scenario and write metrics.json, trace.npz, scenario.resolved.toml and plots."""
-    from mascot.apps.pipeline import run_scenario
+    from mascot.apps.pipeline import run_scenario, runner_for
     from mascot.scenarios.loading import load_scenario
 
     try:
         sc = load_scenario(scenario, overrides)
         target = out_dir or Path("out") / scenario.stem
-        with progress_bar(f"{sc.name}", sc.simulation.max_time_s, quiet=quiet) as update:
+        horizon = runner_for(sc).horizon(sc)
+        with progress_bar(f"{sc.name}", horizon, quiet=quiet) as update:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
                 result = run_scenario(
@@ -133,18 +134,15 @@ def validate(
     overrides: SetOption = None,
 ) -> None:
     """Check a scenario file (and overrides) without running it."""
-    from mascot.scenarios.build import check_geometry
+    from mascot.apps.pipeline import runner_for
     from mascot.scenarios.loading import load_scenario
 
     try:
         sc = load_scenario(scenario, overrides)
-        check_geometry(sc)
+        runner_for(sc).check(sc)
     except ConfigError as err:
         raise _fail(str(err)) from None
-    out.print(
-        f"{escape(str(scenario))}: valid ({sc.kind}/{sc.strategy}, "
-        f"{sc.swarm.n_agents} agents, {sc.path.kind} path)"
-    )
+    out.print(f"{escape(str(scenario))}: valid ({escape(sc.description or sc.kind)})")
 
 
 @app.command(name="list")

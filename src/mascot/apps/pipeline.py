@@ -17,13 +17,11 @@ from pathlib import Path
 from pydantic import BaseModel
 
 from mascot.errors import ConfigError
-from mascot.metrics.coverage import covered_region, swarm_metrics
-from mascot.scenarios.build import build_swarm_mission
 from mascot.scenarios.loading import scenario_to_toml
+from mascot.scenarios.microgrid_schema import MicrogridScenario
 from mascot.scenarios.schema import SwarmPathScenario
-from mascot.simulation.results import SwarmResult
 
-__all__ = ["RunOutput", "run_scenario", "simulate"]
+__all__ = ["RUNNERS", "RunOutput", "Runner", "run_scenario", "simulate"]
 
 ProgressCallback = Callable[[float, float], None]
 
@@ -32,22 +30,95 @@ ProgressCallback = Callable[[float, float], None]
 class RunOutput:
     """What a run produced: the result container, its metrics, and where they were written."""
 
-    result: SwarmResult
+    result: object  # SwarmResult or MicrogridResult
     metrics: dict
     out_dir: Path | None = None
 
 
-def simulate(scenario: BaseModel, progress: ProgressCallback | None = None) -> RunOutput:
-    """Build and simulate a scenario; compute its metrics; write nothing."""
-    if not isinstance(scenario, SwarmPathScenario):
-        raise ConfigError(f"kind: {scenario.kind!r} cannot be run yet")
-    mission = build_swarm_mission(scenario)
+@dataclass(frozen=True)
+class Runner:
+    """How one kind of scenario is checked, simulated and plotted."""
+
+    check: Callable[[BaseModel], None]  # every check that needs more than the schema
+    simulate: Callable[[BaseModel, ProgressCallback | None], tuple[object, dict]]
+    plot: Callable[[object, Path], None]  # the PNG plots of a result into a folder
+    horizon: Callable[[BaseModel], float]  # simulated seconds, for the progress bar
+    animate: Callable[[object, Path], None] | None = None  # an animation, if the kind has one
+
+
+def _swarm_check(sc: SwarmPathScenario) -> None:
+    from mascot.scenarios.build import check_geometry
+
+    check_geometry(sc)
+
+
+def _swarm_simulate(sc: SwarmPathScenario, progress: ProgressCallback | None):
+    from mascot.metrics.coverage import swarm_metrics
+    from mascot.scenarios.build import build_swarm_mission
+
+    mission = build_swarm_mission(sc)
     result = mission.run(progress)
     metrics = swarm_metrics(
-        result, actuation_edges=mission.actuation_edges, transient_s=scenario.metrics.transient_s
+        result, actuation_edges=mission.actuation_edges, transient_s=sc.metrics.transient_s
     )
-    metrics = {"scenario": scenario.name, "seed": scenario.seed, **metrics}
-    return RunOutput(result, metrics)
+    return result, metrics
+
+
+def _swarm_plot(result, folder: Path) -> None:
+    from mascot.metrics.coverage import covered_region
+    from mascot.plots.swarm import save_swarm_plots
+
+    save_swarm_plots(result, folder, covered=covered_region(result))
+
+
+def _swarm_animate(result, folder: Path) -> None:
+    from mascot.plots.animation import save_mission_gif
+
+    save_mission_gif(result, folder / "mission.gif")
+
+
+def _microgrid_check(sc: MicrogridScenario) -> None:
+    from mascot.scenarios.build_microgrid import check_microgrid
+
+    check_microgrid(sc)
+
+
+def _microgrid_simulate(sc: MicrogridScenario, progress: ProgressCallback | None):
+    from mascot.metrics.microgrid import microgrid_metrics
+    from mascot.scenarios.build_microgrid import run_microgrid
+
+    result = run_microgrid(sc, progress)
+    return result, microgrid_metrics(result, consensus_tolerance=sc.consensus.consensus_tolerance)
+
+
+def _microgrid_plot(result, folder: Path) -> None:
+    from mascot.plots.microgrid import save_microgrid_plots
+
+    save_microgrid_plots(result, folder)
+
+
+RUNNERS: dict[type[BaseModel], Runner] = {
+    SwarmPathScenario: Runner(
+        _swarm_check,
+        _swarm_simulate,
+        _swarm_plot,
+        lambda sc: sc.simulation.max_time_s,
+        animate=_swarm_animate,
+    ),
+    MicrogridScenario: Runner(
+        _microgrid_check, _microgrid_simulate, _microgrid_plot, lambda sc: sc.simulation.duration_s
+    ),
+}
+
+
+def runner_for(scenario: BaseModel) -> Runner:
+    return RUNNERS[type(scenario)]
+
+
+def simulate(scenario: BaseModel, progress: ProgressCallback | None = None) -> RunOutput:
+    """Build and simulate a scenario; compute its metrics; write nothing."""
+    result, metrics = runner_for(scenario).simulate(scenario, progress)
+    return RunOutput(result, {"scenario": scenario.name, "seed": scenario.seed, **metrics})
 
 
 def run_scenario(
@@ -60,6 +131,11 @@ def run_scenario(
 ) -> RunOutput:
     """Simulate `scenario` and write metrics.json, trace.npz, scenario.resolved.toml, plots."""
     out_dir = Path(out_dir)
+    runner = runner_for(scenario)
+    want_plots = scenario.output.plots if plots is None else plots
+    want_gif = getattr(scenario.output, "animate", False) if animate is None else animate
+    if want_gif and runner.animate is None:
+        raise ConfigError(f"--animate: {scenario.kind} scenarios have no animation")
     output = simulate(scenario, progress)
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
@@ -72,18 +148,10 @@ def run_scenario(
         )
         (tmp / "scenario.resolved.toml").write_text(scenario_to_toml(scenario))
         output.result.save(tmp / "trace.npz")
-        want_plots = scenario.output.plots if plots is None else plots
-        want_gif = scenario.output.animate if animate is None else animate
-        if want_plots or want_gif:
-            covered = covered_region(output.result)
-            if want_plots:
-                from mascot.plots.swarm import save_swarm_plots
-
-                save_swarm_plots(output.result, tmp, covered=covered)
-            if want_gif:
-                from mascot.plots.animation import save_mission_gif
-
-                save_mission_gif(output.result, tmp / "mission.gif")
+        if want_plots:
+            runner.plot(output.result, tmp)
+        if want_gif:
+            runner.animate(output.result, tmp)
         if out_dir.exists():
             shutil.rmtree(out_dir)
         os.replace(tmp, out_dir)

@@ -89,11 +89,14 @@ def _format_error(err: ValidationError, data: dict[str, Any]) -> str:
     return f"{loc or 'scenario'}: {msg}{shown}{tail}"
 
 
-def parse_scenario(data: dict[str, Any]) -> BaseModel:
-    """Validate a scenario dictionary into the model its `kind`/`strategy` select."""
+def parse_scenario(data: dict[str, Any], *, base_dir: Path | None = None) -> BaseModel:
+    """Validate a scenario dictionary into the model its `kind`/`strategy` select.
+
+    `base_dir` is the folder relative data-file paths in the scenario are resolved against.
+    """
     model = scenario_model(data)
     try:
-        return model.model_validate(data)
+        return model.model_validate(data, context={"base_dir": base_dir})
     except ValidationError as err:
         raise ConfigError(_format_error(err, data)) from None
 
@@ -107,7 +110,7 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None) -> BaseM
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as err:
         raise ConfigError(f"scenario file {str(path)!r}: invalid TOML ({err})") from None
-    return parse_scenario(apply_overrides(data, overrides or []))
+    return parse_scenario(apply_overrides(data, overrides or []), base_dir=path.parent)
 
 
 def scenario_to_toml(scenario: BaseModel) -> str:

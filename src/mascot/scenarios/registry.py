@@ -12,6 +12,7 @@ from typing import Any
 from pydantic import BaseModel
 
 from mascot.errors import ConfigError
+from mascot.scenarios.microgrid_schema import MicrogridScenario
 from mascot.scenarios.schema import SwarmPathScenario
 
 __all__ = ["EXPERIMENTS_DIR", "SCENARIO_MODELS", "named_scenarios", "scenario_model"]
@@ -19,6 +20,7 @@ __all__ = ["EXPERIMENTS_DIR", "SCENARIO_MODELS", "named_scenarios", "scenario_mo
 # (kind, strategy) -> model; strategy None for kinds that have a single one.
 SCENARIO_MODELS: dict[tuple[str, str | None], type[BaseModel]] = {
     ("swarm", "predefined_path"): SwarmPathScenario,
+    ("microgrid", None): MicrogridScenario,
 }
 
 # experiments/ at the repository root (the package is installed editable from it).

@@ -70,7 +70,7 @@ class SwarmResult:
         np.savez(Path(path), **{k: np.asarray(v) for k, v in asdict(self).items()})
 
     @classmethod
-    def load(cls, path: str | Path) -> SwarmResult:
+    def read(cls, path: str | Path) -> SwarmResult:
         with np.load(Path(path), allow_pickle=False) as data:
             values = {}
             for f in fields(cls):

@@ -1,0 +1,55 @@
+"""Metrics of a microgrid run: pure functions of a `MicrogridResult` and its running totals.
+
+Keys are stable snake_case with units in the name; `docs/scenarios.md` lists them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mascot.simulation.microgrid_results import MicrogridResult
+
+__all__ = ["consensus_time", "microgrid_metrics"]
+
+
+def consensus_time(time: np.ndarray, soc: np.ndarray, tolerance: float) -> float | None:
+    """First time after which the SoC spread (max - min) stays below `tolerance`; None if the
+    spread is still above it at the end."""
+    spread = soc.max(axis=1) - soc.min(axis=1)
+    above = np.flatnonzero(spread >= tolerance)
+    if len(above) == 0:
+        return float(time[0])
+    if above[-1] == len(time) - 1:
+        return None
+    return float(time[above[-1] + 1])
+
+
+def microgrid_metrics(result: MicrogridResult, *, consensus_tolerance: float) -> dict[str, object]:
+    """metrics.json of a microgrid run. Energies are at the nominal bus voltage (Wh = A h V)."""
+    tot = result.totals
+    v = result.v_nom_v
+    mode_time = np.asarray(tot["mode_time_s"], dtype=float)
+    return {
+        "plant": result.plant,
+        "n_batteries": int(result.soc.shape[1]),
+        "duration_s": float(tot["duration_s"]),
+        "soc_final": [float(x) for x in result.soc_final],
+        "soc_spread_final": float(result.soc_final.max() - result.soc_final.min()),
+        "consensus_tolerance": float(consensus_tolerance),
+        "consensus_time_s": consensus_time(result.time, result.soc, consensus_tolerance),
+        "circulating_current_events": int(tot["circulating_events"]),
+        "circulating_current_events_reference": int(tot["circulating_events_reference"]),
+        "unserved_energy_wh": float(tot["shed_ah"]) * v,
+        "curtailed_energy_wh": float(tot["curtailed_ah"]) * v,
+        "bus_voltage_max_dev_v": float(tot["max_dev_v"]),
+        "bus_balance_max_residual_a": float(tot["max_residual_a"]),
+        "time_in_mode_s": {f"mode_{k}": float(mode_time[k]) for k in range(1, 5)},
+        "charge_balance_error_ah": float(
+            np.max(
+                np.abs(
+                    np.asarray(tot["charge_ah"])
+                    - result.capacity_ah * (result.soc[0] - result.soc_final)
+                )
+            )
+        ),
+    }
