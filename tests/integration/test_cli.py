@@ -192,7 +192,7 @@ def test_validate_every_shipped_scenario(path):
 def test_validate_shipped_subprocess(mascot, tmp_path):
     proc = mascot("validate", SCENARIO, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
-    assert "valid" in proc.stdout and "5 agents" in proc.stdout
+    assert "valid" in proc.stdout and "N = 5" in proc.stdout
     assert proc.stderr == ""
 
 

@@ -11,7 +11,7 @@ import os
 import shutil
 import tempfile
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from pydantic import BaseModel
@@ -41,7 +41,7 @@ class Runner:
 
     check: Callable[[BaseModel], None]  # every check that needs more than the schema
     simulate: Callable[[BaseModel, ProgressCallback | None], tuple[object, dict]]
-    plot: Callable[[object, Path], None]  # the PNG plots of a result into a folder
+    plot: Callable[[BaseModel, object, Path], None]  # PNG plots of (scenario, result) into a folder
     horizon: Callable[[BaseModel], float]  # simulated seconds, for the progress bar
     animate: Callable[[object, Path], None] | None = None  # an animation, if the kind has one
 
@@ -64,7 +64,7 @@ def _swarm_simulate(sc: SwarmPathScenario, progress: ProgressCallback | None):
     return result, metrics
 
 
-def _swarm_plot(result, folder: Path) -> None:
+def _swarm_plot(sc: SwarmPathScenario, result, folder: Path) -> None:
     from mascot.metrics.coverage import covered_region
     from mascot.plots.swarm import save_swarm_plots
 
@@ -91,10 +91,20 @@ def _microgrid_simulate(sc: MicrogridScenario, progress: ProgressCallback | None
     return result, microgrid_metrics(result, consensus_tolerance=sc.consensus.consensus_tolerance)
 
 
-def _microgrid_plot(result, folder: Path) -> None:
+def _microgrid_plot(sc: MicrogridScenario, result, folder: Path) -> None:
     from mascot.plots.microgrid import save_microgrid_plots
 
     save_microgrid_plots(result, folder)
+    if sc.simulation.plant == "converter":  # the current loop used, beside the thesis' filter
+        from mascot.controllers.pi import loop_analysis
+        from mascot.models.converter import THESIS_SLOW_FILTER
+        from mascot.plots.converter import plot_current_loop
+        from mascot.scenarios.build_microgrid import converter_setup
+
+        params, gains, report = converter_setup(sc)
+        slow = loop_analysis(replace(THESIS_SLOW_FILTER, gain_a=params.gain_a), gains)
+        fig = plot_current_loop(report, slow)
+        fig.savefig(folder / "current_loop.png", dpi=130)
 
 
 RUNNERS: dict[type[BaseModel], Runner] = {
@@ -149,7 +159,7 @@ def run_scenario(
         (tmp / "scenario.resolved.toml").write_text(scenario_to_toml(scenario))
         output.result.save(tmp / "trace.npz")
         if want_plots:
-            runner.plot(output.result, tmp)
+            runner.plot(scenario, output.result, tmp)
         if want_gif:
             runner.animate(output.result, tmp)
         if out_dir.exists():

@@ -61,11 +61,12 @@ def build_profiles(sc: MicrogridScenario) -> DayProfiles:
             wind_max_a=wind,
             demand_peak_a=p.demand_peak_a,
         )
-    if p.source == "synthetic":
+    if p.source == "synthetic":  # the night-time base load is 30 % of the peak
         return synthetic_day(
             duration_s=dur,
             pv_max_a=pv,
             wind_max_a=wind,
+            demand_base_a=0.3 * p.demand_peak_a,
             demand_peak_a=p.demand_peak_a,
             seed=sc.seed,
         )
