@@ -7,13 +7,11 @@
 
 from __future__ import annotations
 
-import os
 import time
-from contextlib import contextmanager
 
 import numpy as np
 
-from mascot.apps.bench import BenchRow
+from mascot.apps.bench import BenchRow, one_core
 from mascot.apps.pipeline import simulate
 from mascot.scenarios.loading import load_scenario
 from mascot.scenarios.registry import EXPERIMENTS_DIR
@@ -26,20 +24,6 @@ def _solve_ms(backend: str, max_time_s: float) -> tuple[float, float]:
     )
     out = simulate(sc)
     return float(np.median(out.result.solve_ms)), sc.simulation.ts_s * 1e3
-
-
-@contextmanager
-def _one_core():
-    """Pin this process to a single CPU while measuring (Linux; elsewhere a no-op)."""
-    if not hasattr(os, "sched_setaffinity"):
-        yield
-        return
-    before = os.sched_getaffinity(0)
-    os.sched_setaffinity(0, {min(before)})
-    try:
-        yield
-    finally:
-        os.sched_setaffinity(0, before)
 
 
 def benchmarks(quick: bool = False) -> list[BenchRow]:
@@ -66,7 +50,7 @@ def benchmarks(quick: bool = False) -> list[BenchRow]:
     sc = load_scenario(
         EXPERIMENTS_DIR / "ch4_sine_n6.toml", ["simulation.max_time_s=60"] if quick else []
     )
-    with _one_core():
+    with one_core():
         t0 = time.perf_counter()
         out = simulate(sc)
         wall = time.perf_counter() - t0

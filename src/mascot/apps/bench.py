@@ -8,12 +8,15 @@ so the numbers compare across machines better than absolute times.
 from __future__ import annotations
 
 import importlib.util
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 from mascot.errors import ConfigError
 
-__all__ = ["BENCHMARKS_DIR", "BenchRow", "run_benchmarks"]
+__all__ = ["BENCHMARKS_DIR", "BenchRow", "one_core", "run_benchmarks"]
 
 BENCHMARKS_DIR = Path(__file__).resolve().parents[3] / "benchmarks"
 
@@ -26,6 +29,20 @@ class BenchRow:
     ratio: float  # measured / baseline (or baseline / measured for speed-ups: see `name`)
     target: str
     ok: bool
+
+
+@contextmanager
+def one_core() -> Iterator[None]:
+    """Pin this process to a single CPU while measuring (Linux; elsewhere a no-op)."""
+    if not hasattr(os, "sched_setaffinity"):
+        yield
+        return
+    before = os.sched_getaffinity(0)
+    os.sched_setaffinity(0, {min(before)})
+    try:
+        yield
+    finally:
+        os.sched_setaffinity(0, before)
 
 
 def run_benchmarks(
