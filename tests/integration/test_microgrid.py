@@ -121,3 +121,29 @@ def test_invariants_on_random_grids(n, seed, peak, data):
     balance = r.i_res.sum(axis=1) + r.i_batt.sum(axis=1) + r.shed - r.load
     assert np.abs(balance).max() <= 1.5e-3
     assert m["charge_balance_error_ah"] <= 1e-9 * max(cap) + 1e-9
+
+
+def test_reproduce_ch8_writes_its_report(tmp_path):
+    from mascot.apps.reproduce import REPRODUCTIONS
+
+    plan = REPRODUCTIONS["ch8"]
+    report = plan.execute(plan.runs(), tmp_path, jobs=2)
+    text = report.read_text()
+    assert (
+        "## Current loop" in text and "| fast: 10 uH / 10 uF, K = 25 | 15915 | True | 3 |" in text
+    )
+    assert (tmp_path / "bus_voltage_comparison.png").is_file()
+    for run in ("example1", "example2", "example3"):
+        assert (tmp_path / run / "soc.png").is_file()
+
+
+@pytest.mark.slow
+def test_full_day_at_converter_level():
+    """Beyond the thesis: 86.4 M samples per battery at 1 ms, same consensus as at 1 s."""
+    out = run("ch8_fullday_converter")
+    m = out.metrics
+    assert m["circulating_current_events"] == 0
+    assert m["consensus_time_s"] is not None and m["consensus_time_s"] < 86400
+    assert m["unserved_energy_wh"] == 0.0
+    assert m["bus_voltage_max_dev_v"] < 5.0  # a few volts at most, for a few ms
+    assert np.all((out.result.soc >= 0) & (out.result.soc <= 1))

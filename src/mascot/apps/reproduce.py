@@ -266,7 +266,103 @@ def ch4_backend_report(results: dict[str, dict], out_dir: Path) -> Path:
     return report
 
 
+# ---------------------------------------------------------------------------------- ch. 8
+def ch8_runs(*, quick: bool = False) -> list[Run]:
+    """Examples 1-3, and Example 1 again with the voltage-regulation loop."""
+    return [
+        Run("example1", "ch8_example1_day", keep_folder=True),
+        Run("example1_voltage_regulation", "ch8_example1_day",
+            ("voltage_regulation.enabled=true",), keep_folder=True),
+        Run("example2", "ch8_example2_mode4", keep_folder=True),
+        Run("example3", "ch8_example3_converter", keep_folder=True),
+    ]  # fmt: skip
+
+
+def ch8_report(results: dict[str, dict], out_dir: Path) -> Path:
+    """report.md: the examples' claims as measured, the current-loop design, V_bus with and
+    without the voltage loop."""
+    from dataclasses import replace
+
+    from mascot.controllers.pi import THESIS_PI_GAINS, loop_analysis
+    from mascot.models.converter import FAST_FILTER, THESIS_SLOW_FILTER
+    from mascot.plots.microgrid import plot_bus_voltage
+    from mascot.simulation.microgrid_results import MicrogridResult
+
+    keys = (
+        ("consensus_time_s", "consensus time (s)"),
+        ("soc_spread_final", "final SoC spread"),
+        ("circulating_current_events", "circulating-current samples"),
+        ("unserved_energy_wh", "unserved energy (Wh)"),
+        ("curtailed_energy_wh", "curtailed energy (Wh)"),
+        ("bus_voltage_max_dev_v", "max V_bus deviation (V)"),
+        ("charge_balance_error_ah", "charge balance error (Ah)"),
+    )
+    runs = list(results)
+    lines = [
+        "# Thesis ch. 8 reproduced",
+        "",
+        "Command: `mascot reproduce ch8`. Example 1 runs on a real day (pvlib TMY3 sun and",
+        "wind, a demandlib VDI 4655 household), so its numbers differ from the thesis'",
+        "synthetic day; the claims are the properties below.",
+        "",
+        "| metric | " + " | ".join(runs) + " |",
+        "| --- |" + " --- |" * len(runs),
+    ]
+    for key, label in keys:
+        cells = []
+        for r in runs:
+            v = results[r][key]
+            cells.append("never" if v is None else f"{v:.4g}")
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    for mode in range(1, 5):
+        cells = [f"{results[r]['time_in_mode_s'][f'mode_{mode}']:.4g}" for r in runs]
+        lines.append(f"| time in mode {mode} (s) | " + " | ".join(cells) + " |")
+    fast = loop_analysis(FAST_FILTER, THESIS_PI_GAINS)
+    slow = loop_analysis(THESIS_SLOW_FILTER, THESIS_PI_GAINS)
+    slow_low = loop_analysis(replace(THESIS_SLOW_FILTER, gain_a=4.0), THESIS_PI_GAINS)
+    lines += [
+        "",
+        "## Current loop (k_P = 0.001, k_I = 40, Ts = 1 ms)",
+        "",
+        "| converter | resonance (Hz) | stable | settling (samples, 2 %) | gain margin | "
+        "phase margin (deg) | max stable K (A/unit) |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for label, rep in (
+        ("fast: 10 uH / 10 uF, K = 25", fast),
+        ("thesis: 1 mH / 1 mF, K = 25", slow),
+        ("thesis: 1 mH / 1 mF, K = 4", slow_low),
+    ):
+        settle = "-" if rep.settling_samples is None else str(rep.settling_samples)
+        lines.append(
+            f"| {label} | {rep.resonance_hz:.0f} | {rep.stable} | {settle} | "
+            f"{rep.gain_margin:.2f} | {rep.phase_margin_deg:.1f} | {rep.max_stable_gain_a:.1f} |"
+        )
+    lines += [
+        "",
+        "![current loop](example3/current_loop.png)",
+        "",
+        "## Bus voltage with and without the voltage-regulation loop (Example 1)",
+        "",
+        f"Max deviation without: {results['example1']['bus_voltage_max_dev_v']:.3f} V; with "
+        f"(tau = 5 s): {results['example1_voltage_regulation']['bus_voltage_max_dev_v']:.3f} V.",
+        "",
+        "![bus voltage](bus_voltage_comparison.png)",
+        "",
+        "Run folders with all plots: " + ", ".join(f"`{r}/`" for r in runs),
+        "",
+    ]
+    without = MicrogridResult.read(out_dir / "example1" / "trace.npz")
+    with_loop = MicrogridResult.read(out_dir / "example1_voltage_regulation" / "trace.npz")
+    fig = plot_bus_voltage(without, other=with_loop)
+    fig.savefig(out_dir / "bus_voltage_comparison.png", dpi=130)
+    report = out_dir / "report.md"
+    report.write_text("\n".join(lines))
+    return report
+
+
 REPRODUCTIONS: dict[str, Reproduction] = {
+    "ch8": Reproduction(runs=ch8_runs, report=ch8_report, description="Examples 1-3, V_bus loop"),
     "ch4": Reproduction(
         runs=ch4_runs, report=ch4_report, description="Tables 4.2, 4.3, speed study"
     ),
