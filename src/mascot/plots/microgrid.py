@@ -31,6 +31,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 from matplotlib.ticker import MaxNLocator
 
+from mascot.plots.files import save_figures
 from mascot.simulation.microgrid_results import MicrogridResult
 
 __all__ = [
@@ -52,7 +53,6 @@ __all__ = [
     "time_unit",
 ]
 
-DPI = 130
 DECIMATE_ABOVE = 20_000
 ENVELOPE_BINS = 2_000
 HOURS_FROM_S = 7_200.0
@@ -573,10 +573,4 @@ def save_microgrid_plots(result: MicrogridResult, out_dir: str | Path) -> list[P
         "bus_voltage.png": lambda: plot_bus_voltage(result),
         "mode_timeline.png": lambda: plot_mode_timeline(result),
     }
-    paths = []
-    for name, build in builders.items():
-        fig = build()
-        fig.savefig(out / name, dpi=DPI)
-        fig.clear()
-        paths.append(out / name)
-    return paths
+    return save_figures(builders, out)

@@ -20,6 +20,7 @@ from matplotlib.path import Path as MplPath
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 from shapely.geometry.base import BaseGeometry
 
+from mascot.plots.files import save_figures
 from mascot.simulation.results import SwarmResult
 
 __all__ = [
@@ -49,7 +50,6 @@ _FOLLOWER_COLORS = (
     "tab:cyan",
     "tab:gray",
 )
-DPI = 130
 
 
 def agent_colors(n_agents: int) -> list[str]:
@@ -455,10 +455,4 @@ def save_swarm_plots(
         "fov_snapshots.png": lambda: plot_fov_snapshots(result),
         "min_distance.png": lambda: plot_min_distance(result),
     }
-    paths = []
-    for name, build in builders.items():
-        fig = build()
-        fig.savefig(out / name, dpi=DPI)
-        fig.clear()
-        paths.append(out / name)
-    return paths
+    return save_figures(builders, out)

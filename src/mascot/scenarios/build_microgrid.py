@@ -153,7 +153,8 @@ def _run_converter(sc, prof, knots, load_k, res_k, rating, cap, soc0, adjacency,
     sim, grid, cons = sc.simulation, sc.grid, sc.consensus
     params, gains, _ = converter_setup(sc)
     a_d, b_d, c_d, d_d = discrete_converter_ss(params, sim.dt_s)
-    assert not np.any(d_d), "strictly proper converter model expected"  # (8.15) is
+    if np.any(d_d):  # (8.15) is strictly proper; the loop below reads i = C x
+        raise ValueError("converter model with a direct feed-through term is not supported")
     reach = dc_gain_a(params) * min(params.duty_zero, 1.0 - params.duty_zero) * _RANGE_MARGIN
     i_limit = np.full(len(cap), min(reach, user_limit))
     n, nx = len(cap), a_d.shape[0]

@@ -21,7 +21,7 @@ from mascot.communication.graphs import (
     max_degree,
     ring_graph,
 )
-from mascot.scenarios.schema import NonNegative, Positive, _Strict
+from mascot.scenarios.schema import NonNegative, Positive, ScenarioBase, _Strict
 
 __all__ = ["MicrogridScenario"]
 
@@ -113,13 +113,10 @@ class MicrogridOutput(_Strict):
     plots: bool = True
 
 
-class MicrogridScenario(_Strict):
+class MicrogridScenario(ScenarioBase):
     """Islanded DC microgrid with SoC consensus of backup batteries, thesis ch. 8."""
 
     kind: Literal["microgrid"] = "microgrid"
-    name: str = "unnamed"
-    description: str = ""
-    seed: Annotated[int, Field(ge=0)] = 0
     simulation: MicrogridSimulation = MicrogridSimulation()
     grid: Grid = Grid()
     consensus: Consensus = Consensus()

@@ -24,6 +24,7 @@ __all__ = [
     "PathConfig",
     "RecoveryConfig",
     "RoadPath",
+    "ScenarioBase",
     "SemicirclePath",
     "SimulationConfig",
     "SinePath",
@@ -222,14 +223,19 @@ class OutputConfig(_Strict):
     animate: bool = False
 
 
-class SwarmPathScenario(_Strict):
+class ScenarioBase(_Strict):
+    """Keys every scenario file has, whatever it describes."""
+
+    name: str = "unnamed"
+    description: str = ""
+    seed: Annotated[int, Field(ge=0)] = 0
+
+
+class SwarmPathScenario(ScenarioBase):
     """Leader-follower swarm on a predefined path, thesis ch. 4."""
 
     kind: Literal["swarm"] = "swarm"
     strategy: Literal["predefined_path"] = "predefined_path"
-    name: str = "unnamed"
-    description: str = ""
-    seed: Annotated[int, Field(ge=0)] = 0
     simulation: SimulationConfig = SimulationConfig()
     area: AreaConfig = AreaConfig()
     bandwidth: BandwidthConfig = BandwidthConfig()
