@@ -1,0 +1,59 @@
+"""Bounded-velocity nonlinear controller of the grid formation, thesis Sec. 7.3, Eq. (7.27).
+
+For each axis c of a double integrator (7.1), c' = v, v' = u, the law
+
+    u = -K_d (2M/pi) sin(a v) cos(a v) - (2M/pi) K_p cos^2(a v) (v / tan(a v)) (c - c_r),
+    a = pi / (2M),
+
+drives c to c_r with |v| < M for all t (the theorem of Sec. 7.3, proved with the change of
+coordinates xi_2 = tan(a v) (7.28) and the Lyapunov function (7.32)).
+
+Numerics: v / tan(a v) has the finite limit 1/a = 2M/pi at v = 0; it is evaluated as
+cos(a v) / (a sinc(a v / pi)) with numpy's sinc, exact at 0 and smooth around it. At |v| -> M
+both terms vanish (cos -> 0), which is what keeps v inside the bound in continuous time; a
+discrete integrator can still step onto or past M, so velocities are first clipped to
+(1 - 1e-12) M, where the law is defined and pushes back inward.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["bounded_velocity_control", "lyapunov", "to_xi"]
+
+_INSIDE = 1.0 - 1e-12
+
+
+def bounded_velocity_control(
+    position: np.ndarray,
+    velocity: np.ndarray,
+    reference: np.ndarray,
+    *,
+    kp: float,
+    kd: float,
+    m: float,
+) -> np.ndarray:
+    """Acceleration command u of Eq. (7.27), elementwise on arrays of any common shape.
+
+    position, reference m; velocity m/s (|v| < m); kp 1/s^2 > 0; kd 1/s > 0; m m/s > 0.
+    """
+    a = np.pi / (2.0 * m)
+    v = np.clip(np.asarray(velocity, dtype=float), -_INSIDE * m, _INSIDE * m)
+    av = a * v
+    c, s = np.cos(av), np.sin(av)
+    v_over_tan = c / (a * np.sinc(av / np.pi))  # v / tan(a v), = 2M/pi at v = 0
+    error = np.asarray(position, dtype=float) - np.asarray(reference, dtype=float)
+    return -kd * (2.0 * m / np.pi) * s * c - (2.0 * m / np.pi) * kp * c * c * v_over_tan * error
+
+
+def to_xi(position: np.ndarray, velocity: np.ndarray, *, m: float) -> tuple[np.ndarray, np.ndarray]:
+    """The change of coordinates (7.28): xi_1 = c, xi_2 = tan(pi v / (2M))."""
+    return np.asarray(position, dtype=float), np.tan(
+        np.pi * np.asarray(velocity, dtype=float) / (2 * m)
+    )
+
+
+def lyapunov(position, velocity, reference, *, kp: float, m: float) -> np.ndarray:
+    """V = xi_2^2 / 2 + K_p (xi_1 - xi_1^r)^2 / 2, Eq. (7.32); non-increasing along (7.27)."""
+    xi1, xi2 = to_xi(position, velocity, m=m)
+    return 0.5 * xi2**2 + 0.5 * kp * (xi1 - np.asarray(reference, dtype=float)) ** 2
