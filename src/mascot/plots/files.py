@@ -1,4 +1,4 @@
-"""Writing figures to a run folder, the same way for every kind of result."""
+"""What every plot module shares: the palette and writing figures to a run folder."""
 
 from __future__ import annotations
 
@@ -7,9 +7,22 @@ from pathlib import Path
 
 from matplotlib.figure import Figure
 
-__all__ = ["DPI", "save_figures"]
+__all__ = ["DPI", "TAB10", "save_figures"]
 
 DPI = 130
+# matplotlib's tab10 cycle by name: the first colour marks the leader / battery 1.
+TAB10 = (
+    "tab:blue",
+    "tab:orange",
+    "tab:green",
+    "tab:red",
+    "tab:purple",
+    "tab:brown",
+    "tab:pink",
+    "tab:olive",
+    "tab:cyan",
+    "tab:gray",
+)
 
 
 def save_figures(builders: Mapping[str, Callable[[], Figure]], out_dir: str | Path) -> list[Path]:

@@ -31,7 +31,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 from matplotlib.ticker import MaxNLocator
 
-from mascot.plots.files import save_figures
+from mascot.plots.files import TAB10, save_figures
 from mascot.simulation.microgrid_results import MicrogridResult
 
 __all__ = [
@@ -59,18 +59,6 @@ HOURS_FROM_S = 7_200.0
 MODES = (1, 2, 3, 4)
 MODE_NAMES = {1: "balanced", 2: "deficit", 3: "charging", 4: "curtailing"}
 _MODE_BASE_COLORS = {1: "#7f7f7f", 2: "#d62728", 3: "#2ca02c", 4: "#e6a800"}
-_TAB10 = (
-    "tab:blue",
-    "tab:orange",
-    "tab:green",
-    "tab:red",
-    "tab:purple",
-    "tab:brown",
-    "tab:pink",
-    "tab:olive",
-    "tab:cyan",
-    "tab:gray",
-)
 _SOURCE_COLORS = ("tab:orange", "tab:cyan", "tab:olive", "tab:pink", "tab:brown", "tab:purple")
 LOAD_COLOR = "k"
 SUPPLIED_COLOR = "tab:blue"
@@ -308,7 +296,7 @@ def plot_soc(result: MicrogridResult) -> Figure:
     soc = np.asarray(result.soc, dtype=float)
     t = _time(result, len(soc), scale)
     _shade_modes(ax, result, scale)
-    colors = _cycle(_TAB10, soc.shape[1])
+    colors = _cycle(TAB10, soc.shape[1])
     handles = [
         _plot(ax, t, soc[:, i], color=colors[i], linewidth=1.4, label=label, clip_on=False)
         for i, label in enumerate(battery_labels(result))
@@ -338,7 +326,7 @@ def plot_battery_currents(result: MicrogridResult) -> Figure:
     i_batt = np.asarray(result.i_batt, dtype=float)
     t = _time(result, len(i_batt), scale)
     _shade_modes(ax, result, scale)
-    colors = _cycle(_TAB10, i_batt.shape[1])
+    colors = _cycle(TAB10, i_batt.shape[1])
     converter = result.plant == "converter"
     handles = []
     for i, label in enumerate(battery_labels(result)):
@@ -374,7 +362,7 @@ def plot_battery_currents_zoom(
     i_ref = np.asarray(result.i_ref[:n], dtype=float)
     fig = Figure(figsize=(10.0, 6.5), layout="constrained")
     ax_i, ax_e = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
-    colors = _cycle(_TAB10, i_batt.shape[1])
+    colors = _cycle(TAB10, i_batt.shape[1])
     handles = []
     for i, label in enumerate(battery_labels(result)):
         kw = {"color": colors[i], "markersize": 3.5}

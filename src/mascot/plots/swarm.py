@@ -20,7 +20,7 @@ from matplotlib.path import Path as MplPath
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 from shapely.geometry.base import BaseGeometry
 
-from mascot.plots.files import save_figures
+from mascot.plots.files import TAB10, save_figures
 from mascot.simulation.results import SwarmResult
 
 __all__ = [
@@ -39,17 +39,7 @@ LEADER_COLOR = "tab:blue"
 LEADER_PROJECTION_COLOR = "lightskyblue"
 COVERED_COLOR = "0.75"
 RECOVERY_COLOR = "0.85"
-_FOLLOWER_COLORS = (
-    "tab:orange",
-    "tab:green",
-    "tab:red",
-    "tab:purple",
-    "tab:brown",
-    "tab:pink",
-    "tab:olive",
-    "tab:cyan",
-    "tab:gray",
-)
+_FOLLOWER_COLORS = TAB10[1:]
 
 
 def agent_colors(n_agents: int) -> list[str]:
