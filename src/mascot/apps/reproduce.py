@@ -126,6 +126,12 @@ def _stat(values: list[float]) -> str:
     return f"{a.mean():.2f}" if len(a) == 1 else f"{a.mean():.2f} ± {a.std(ddof=1):.2f}"
 
 
+def _row(label: str, ours: list[list[float]], thesis: tuple[float, ...], *extra: str) -> str:
+    """One markdown row of "ours | thesis" cells (the bar escaped inside a cell)."""
+    cells = [f"{_stat(o)} \\| {t:.2f}" for o, t in zip(ours, thesis, strict=True)]
+    return "| " + " | ".join([label, *cells, *extra]) + " |"
+
+
 def ch4_report(results: dict[str, dict], out_dir: Path) -> Path:
     """Write report.md (Tables 4.2, 4.3, speed study, invariants) and its plots."""
     from mascot.plots.coverage import plot_ch4_summary
@@ -155,8 +161,7 @@ def ch4_report(results: dict[str, dict], out_dir: Path) -> Path:
         "| --- | --- | --- | --- | --- |",
     ]
     for p in PATHS:
-        cells = [f"{_stat(norm[p][i])} \\| {THESIS_TABLE_4_2[p][i]:.2f}" for i in range(3)]
-        lines.append(f"| {p} | " + " | ".join(cells) + f" | {np.mean(area[p][0]):.0f} |")
+        lines.append(_row(p, norm[p], THESIS_TABLE_4_2[p], f"{np.mean(area[p][0]):.0f}"))
     lines += [
         "",
         "## Table 4.3: efficiency eta = 1 - T_S / T_tot, Eq. (4.20) (ours | thesis)",
@@ -165,8 +170,7 @@ def ch4_report(results: dict[str, dict], out_dir: Path) -> Path:
         "| --- | --- | --- | --- |",
     ]
     for p in PATHS:
-        cells = [f"{_stat(eta[p][i])} \\| {THESIS_TABLE_4_3[p][i]:.2f}" for i in range(3)]
-        lines.append(f"| {p} | " + " | ".join(cells) + " |")
+        lines.append(_row(p, eta[p], THESIS_TABLE_4_3[p]))
     lines += [
         "",
         "## Leader speed limit vs efficiency, N = 5, sine path (Sec. 4.6)",

@@ -151,6 +151,23 @@ class CoverageNmpc:
         ub = ca.DM(one * self.n_c)
         return -ub, ub
 
+    def _assemble(self, u, extra, extra_cost, p, res, g, lbg, ubg) -> NlpProblem:
+        """w = [inputs, extra] with extra >= 0 costing `extra_cost` each (linearly): the
+        epigraph variables of the leader, the collision slacks of a follower."""
+        lbu, ubu = self._input_bounds()
+        n_extra = int(extra.numel())
+        return NlpProblem(
+            w=ca.vertcat(ca.vec(u), extra),
+            p=p,
+            residuals=ca.vertcat(*res),
+            linear_cost=ca.vertcat(ca.SX.zeros(3 * self.n_c), extra_cost * ca.SX.ones(n_extra)),
+            g=ca.vertcat(*g),
+            lbg=ca.vertcat(*lbg),
+            ubg=ca.vertcat(*ubg),
+            lbw=ca.vertcat(lbu, ca.DM.zeros(n_extra)),
+            ubw=ca.vertcat(ubu, np.inf * ca.DM.ones(n_extra)),
+        )
+
     def _leader_problem(self, **_) -> NlpProblem:
         n_p = self.n_p
         s0, u_prev = ca.SX.sym("s0", 3), ca.SX.sym("u_prev", 3)
@@ -167,19 +184,8 @@ class CoverageNmpc:
             g.append(ca.vertcat(err[:, k] - t_epi[k], -err[:, k] - t_epi[k]))
             lbg.append(-np.inf * ca.DM.ones(4))
             ubg.append(ca.DM.zeros(4))
-        lbu, ubu = self._input_bounds()
-        w = ca.vertcat(ca.vec(u), t_epi)
-        return NlpProblem(
-            w=w,
-            p=ca.vertcat(s0, u_prev, z_ref, ca.vec(x_ref), weights),
-            residuals=ca.vertcat(*res),
-            linear_cost=ca.vertcat(ca.SX.zeros(3 * self.n_c), w_p * ca.SX.ones(n_p)),
-            g=ca.vertcat(*g),
-            lbg=ca.vertcat(*lbg),
-            ubg=ca.vertcat(*ubg),
-            lbw=ca.vertcat(lbu, ca.DM.zeros(n_p)),
-            ubw=ca.vertcat(ubu, np.inf * ca.DM.ones(n_p)),
-        )
+        p = ca.vertcat(s0, u_prev, z_ref, ca.vec(x_ref), weights)
+        return self._assemble(u, t_epi, w_p, p, res, g, lbg, ubg)
 
     def _follower_problem(self, *, r_overlap, r_safe, tan_half, eps, penalty) -> NlpProblem:
         n_p, n_o = self.n_p, self.n_agents - 1
@@ -211,18 +217,8 @@ class CoverageNmpc:
             ubg.append(np.inf * ca.DM.ones(n_p))
         # A small quadratic slack term keeps the QP strictly convex; the linear one is exact.
         res.append(np.sqrt(2 * penalty) * slack)
-        lbu, ubu = self._input_bounds()
-        return NlpProblem(
-            w=ca.vertcat(ca.vec(u), slack),
-            p=ca.vertcat(s0, u_prev, z_ref, weights, *[ca.vec(o) for o in others], neighbour),
-            residuals=ca.vertcat(*res),
-            linear_cost=ca.vertcat(ca.SX.zeros(3 * self.n_c), penalty * ca.SX.ones(n_o)),
-            g=ca.vertcat(*g),
-            lbg=ca.vertcat(*lbg),
-            ubg=ca.vertcat(*ubg),
-            lbw=ca.vertcat(lbu, ca.DM.zeros(n_o)),
-            ubw=ca.vertcat(ubu, np.inf * ca.DM.ones(n_o)),
-        )
+        p = ca.vertcat(s0, u_prev, z_ref, weights, *[ca.vec(o) for o in others], neighbour)
+        return self._assemble(u, slack, penalty, p, res, g, lbg, ubg)
 
     # ----------------------------------------------------------------------- runtime
     def reset(self) -> None:
