@@ -1,34 +1,29 @@
 """The theorem of Sec. 7.3: with (7.27), |v| < M for all t and the position converges.
 
-The closed loop is integrated with RK4 at 10 ms, small against every time constant drawn here
-(1/K_d >= 0.2 s, 1/omega >= 0.5 s)."""
+The closed loop is integrated with an adaptive 8th-order Runge-Kutta (DOP853, rtol 1e-11), so
+the integration error stays far below the 1e-9 relative tolerance of the Lyapunov check even
+when a large initial error makes the first accelerations hundreds of m/s^2 (time scales of a
+few ms: a fixed 10 ms step is not small enough there)."""
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
+from scipy.integrate import solve_ivp
 
 from mascot.controllers.bounded_velocity import bounded_velocity_control, lyapunov
 
-DT = 0.01
+SAMPLE_S = 0.01  # where the trajectory is checked
 
 
 def closed_loop(x0, v0, xr, *, kp, kd, m, t_end):
-    def f(x, v):
-        return v, bounded_velocity_control(x, v, xr, kp=kp, kd=kd, m=m)
+    def f(_t, y):
+        return [y[1], bounded_velocity_control(y[0], y[1], xr, kp=kp, kd=kd, m=m)]
 
-    x, v = float(x0), float(v0)
-    xs, vs = [x], [v]
-    for _ in range(int(t_end / DT)):
-        k1 = f(x, v)
-        k2 = f(x + DT / 2 * k1[0], v + DT / 2 * k1[1])
-        k3 = f(x + DT / 2 * k2[0], v + DT / 2 * k2[1])
-        k4 = f(x + DT * k3[0], v + DT * k3[1])
-        x += DT / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
-        v += DT / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
-        xs.append(x)
-        vs.append(v)
-    return np.array(xs), np.array(vs)
+    t = np.arange(0.0, t_end, SAMPLE_S)
+    sol = solve_ivp(f, (0.0, t[-1]), [x0, v0], method="DOP853", t_eval=t, rtol=1e-11, atol=1e-12)
+    assert sol.success, sol.message
+    return sol.y[0], sol.y[1]
 
 
 def test_control_is_finite_and_continuous_at_zero_velocity():
@@ -54,6 +49,7 @@ def test_control_vanishes_at_the_velocity_bound():
     v_frac=st.floats(-0.95, 0.95),
     xr=st.floats(-10.0, 10.0),
 )
+@example(kp=9.0, kd=1.0, m=3.0, x0=0.0, v_frac=0.0, xr=10.0)  # ~330 m/s^2 at the start
 def test_theorem_bounded_velocity_and_convergence(kp, kd, m, x0, v_frac, xr):
     # Slowest pole of the linearisation s^2 + K_d s + (2M/pi)^2 K_p sets the time to converge.
     omega2 = (2 * m / np.pi) ** 2 * kp
