@@ -17,6 +17,7 @@ from pathlib import Path
 from pydantic import BaseModel
 
 from mascot.errors import ConfigError
+from mascot.scenarios.grid_schema import SwarmGridScenario
 from mascot.scenarios.loading import scenario_to_toml
 from mascot.scenarios.microgrid_schema import MicrogridScenario
 from mascot.scenarios.schema import SwarmPathScenario
@@ -30,7 +31,7 @@ ProgressCallback = Callable[[float, float], None]
 class RunOutput:
     """What a run produced: the result container, its metrics, and where they were written."""
 
-    result: object  # SwarmResult or MicrogridResult
+    result: object  # SwarmResult, GridResult or MicrogridResult
     metrics: dict
     out_dir: Path | None = None
 
@@ -77,6 +78,39 @@ def _swarm_animate(result, folder: Path) -> None:
     save_mission_gif(result, folder / "mission.gif")
 
 
+def _grid_check(sc: SwarmGridScenario) -> None:
+    from mascot.scenarios.build_grid import check_grid
+
+    check_grid(sc)
+
+
+def _grid_simulate(sc: SwarmGridScenario, progress: ProgressCallback | None):
+    from mascot.metrics.grid import grid_metrics
+    from mascot.scenarios.build_grid import build_grid_mission
+
+    result = build_grid_mission(sc).run(progress)
+    metrics = grid_metrics(
+        result,
+        sample_s=sc.metrics.sample_s,
+        kp=sc.grid.kp,
+        kd=sc.grid.kd,
+        path_speed_mps=sc.path_speed_mps,
+    )
+    return result, metrics
+
+
+def _grid_plot(sc: SwarmGridScenario, result, folder: Path) -> None:
+    from mascot.plots.grid import save_grid_plots
+
+    save_grid_plots(result, folder, sample_s=sc.metrics.sample_s)
+
+
+def _grid_animate(result, folder: Path) -> None:
+    from mascot.plots.animation import save_mission_gif
+
+    save_mission_gif(result, folder / "mission.gif")
+
+
 def _microgrid_check(sc: MicrogridScenario) -> None:
     from mascot.scenarios.build_microgrid import check_microgrid
 
@@ -114,6 +148,13 @@ RUNNERS: dict[type[BaseModel], Runner] = {
         _swarm_plot,
         lambda sc: sc.simulation.max_time_s,
         animate=_swarm_animate,
+    ),
+    SwarmGridScenario: Runner(
+        _grid_check,
+        _grid_simulate,
+        _grid_plot,
+        lambda sc: sc.simulation.max_time_s,
+        animate=_grid_animate,
     ),
     MicrogridScenario: Runner(
         _microgrid_check, _microgrid_simulate, _microgrid_plot, lambda sc: sc.simulation.duration_s

@@ -2,12 +2,13 @@
 
 A reproduction is a plan (a list of runs, each a scenario file plus overrides and a seed) and a
 report built from the runs' metrics. Runs are independent, so they go to a process pool; each
-writes its own metrics file, and a run whose metrics already exist is not run again (an
-interrupted reproduction resumes where it stopped).
+writes its own metrics file, and a run whose metrics already exist for the same resolved scenario is
+not run again (an interrupted reproduction resumes where it stopped).
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
@@ -33,18 +34,24 @@ class Run:
     def execute(self, out_dir: Path) -> dict:
         """Run (or reuse) this mission; return its metrics."""
         from mascot.apps.pipeline import run_scenario, simulate
-        from mascot.scenarios.loading import load_scenario
+        from mascot.scenarios.loading import load_scenario, scenario_to_toml
 
+        sc = load_scenario(EXPERIMENTS_DIR / f"{self.scenario}.toml", list(self.overrides))
+        # Reuse a stored run only if it was made from the same resolved scenario: an edited
+        # scenario file (or a changed default) must not leave stale numbers in the report.
+        digest = hashlib.sha256(scenario_to_toml(sc).encode()).hexdigest()
         metrics_file = out_dir / "runs" / f"{self.label}.json"
         if metrics_file.is_file():
-            return json.loads(metrics_file.read_text())
-        sc = load_scenario(EXPERIMENTS_DIR / f"{self.scenario}.toml", list(self.overrides))
+            stored = json.loads(metrics_file.read_text())
+            if stored.pop("scenario_sha256", None) == digest:
+                return stored
         if self.keep_folder:
             metrics = run_scenario(sc, out_dir / self.label).metrics
         else:
             metrics = simulate(sc).metrics
         metrics_file.parent.mkdir(parents=True, exist_ok=True)
-        metrics_file.write_text(json.dumps(metrics, indent=2) + "\n")
+        stored = {**metrics, "scenario_sha256": digest}
+        metrics_file.write_text(json.dumps(stored, indent=2) + "\n")
         return metrics
 
 

@@ -19,17 +19,22 @@ __all__ = [
     "covered_region",
     "efficiency",
     "min_pairwise_distance",
+    "rising_edges",
     "swarm_metrics",
+    "swept_area",
 ]
 
 TIMING_KEYS = ("solve_ms_median", "solve_ms_p95", "solve_ms_max")
 
 
+def swept_area(positions: np.ndarray, *, aperture_deg: float) -> shapely.Geometry:
+    """Union of the footprints swept between consecutive samples of positions (T, N, 3) m."""
+    return shapely.union_all(swept_footprints(positions, aperture_deg=aperture_deg).ravel())
+
+
 def covered_region(result: SwarmResult) -> shapely.Geometry:
     """Union of all footprints over the mission (exact for the piecewise-linear motion)."""
-    return shapely.union_all(
-        swept_footprints(result.positions, aperture_deg=result.aperture_deg).ravel()
-    )
+    return swept_area(result.positions, aperture_deg=result.aperture_deg)
 
 
 def efficiency(result: SwarmResult) -> float:
@@ -46,7 +51,8 @@ def min_pairwise_distance(result: SwarmResult) -> np.ndarray:
     return d[:, iu[0], iu[1]].min(axis=1)
 
 
-def _rising_edges(flags: np.ndarray) -> int:
+def rising_edges(flags: np.ndarray) -> int:
+    """Number of runs of True (episodes) in a boolean time series."""
     f = np.concatenate([[False], np.asarray(flags, dtype=bool)])
     return int(np.sum(f[1:] & ~f[:-1]))
 
@@ -79,8 +85,8 @@ def swarm_metrics(
         "target_area_m2": float(area.area),
         "efficiency_eta": efficiency(result),
         "time_in_recovery_s": float(result.recovery.sum() * result.ts_s),
-        "recovery_entries": _rising_edges(result.recovery),
-        "detachment_events": _rising_edges(detached),
+        "recovery_entries": rising_edges(result.recovery),
+        "detachment_events": rising_edges(detached),
         "altitude_rmse_m": {
             "per_agent": rmse(err),
             "overall": float(np.sqrt(np.mean(err**2))),

@@ -1,4 +1,5 @@
-"""Grid formations of thesis ch. 7: admissible configurations (Definition 1).
+"""Grid formations of thesis ch. 7: admissible configurations (Definition 1) and the
+decentralised reference rules (7.3)-(7.26).
 
 Cells are (row, col) around the leader at (0, 0): rows grow upwards, columns to the right, so
 (i, j) with i, j > 0 is the top-right quadrant (Fig. 7.2.1).
@@ -19,10 +20,19 @@ Rules of Sec. 7.2 as implemented (`check_admissible`):
 from __future__ import annotations
 
 from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
 
 from mascot.errors import ConfigError
 
-__all__ = ["check_admissible", "required_neighbours"]
+__all__ = [
+    "GridLayout",
+    "check_admissible",
+    "formation_offsets",
+    "grid_references",
+    "required_neighbours",
+]
 
 Cell = tuple[int, int]
 
@@ -67,3 +77,121 @@ def check_admissible(cells: Iterable[Iterable[int]], *, key: str = "grid.cells")
                 f"Definition 1); missing {', '.join(map(str, missing))}"
             )
     return [(0, 0)] + [c for c in listed if c != (0, 0)]
+
+
+@dataclass(frozen=True)
+class GridLayout:
+    """An admissible grid as index arrays, leader first (agent 0 is cell (0, 0)).
+
+    Attributes
+    ----------
+    cells : (N, 2) int, (row, col) of each agent
+    h : (N,) int, the neighbour towards the vertical axis, (row, col - sign(col)); -1 if none
+    v : (N,) int, the neighbour towards the horizontal axis, (row - sign(row), col); -1 if none
+    sx, sy : (N,) float, sign(col) and sign(row): the quadrant, +-1, or 0 on an axis
+    """
+
+    cells: np.ndarray
+    h: np.ndarray
+    v: np.ndarray
+    sx: np.ndarray
+    sy: np.ndarray
+
+    @classmethod
+    def from_cells(cls, cells: Iterable[Iterable[int]], *, key: str = "grid.cells") -> GridLayout:
+        """Validate (Definition 1) and index a configuration; raises ConfigError if invalid."""
+        ordered = check_admissible(cells, key=key)
+        index = {c: k for k, c in enumerate(ordered)}
+        arr = np.array(ordered, dtype=int)
+        sy, sx = np.sign(arr[:, 0]), np.sign(arr[:, 1])
+        h = [index[(r, c - s)] if s else -1 for (r, c), s in zip(ordered, sx, strict=True)]
+        v = [index[(r - s, c)] if s else -1 for (r, c), s in zip(ordered, sy, strict=True)]
+        return cls(arr, np.array(h), np.array(v), sx.astype(float), sy.astype(float))
+
+    @property
+    def n_agents(self) -> int:
+        return len(self.cells)
+
+
+def grid_references(
+    layout: GridLayout,
+    xy: np.ndarray,
+    half_sides: np.ndarray,
+    leader_ref: np.ndarray,
+    *,
+    gamma: float,
+    corner_rule: str = "blend",
+) -> np.ndarray:
+    """Planar reference of every agent from its neighbours' current state, Eqs. (7.3)-(7.26).
+
+    Each follower uses only its (at most two) neighbours towards the axes and, on an axis, the
+    leader's broadcast reference; all agents are evaluated at once (a Jacobi step: no agent
+    waits for another's new reference).
+
+    The eight quadrant equations are one rule written in mirrored coordinates X = sx x,
+    Y = sy y, in which every quadrant looks like the first one (7.11)-(7.14): the agent's inner
+    corner (lower-left in quadrant 1) goes to
+
+        X_corner = f(X_h + d_h, X_v - d_v),   Y_corner = f(Y_h - d_h, Y_v + d_v),
+
+    with f = min when the two neighbours' squares do not overlap (Fig. 7.2.2(a)-(c): a gap
+    between them must be closed by this agent) and f = max when they overlap (Fig. 7.2.2(d):
+    the tight corner), and the centre is the corner plus d - gamma on each axis. Mirrored back,
+    this is (7.15)-(7.26) as printed except two typos we correct: (7.20)/(7.22) add
+    d_(-p+1,-q) where the agent's own half side is subtracted, and (7.23)/(7.25) swap the signs
+    of the two edges. Axis agents follow (7.3)-(7.10).
+
+    `corner_rule="thesis"` switches f abruptly when the neighbours stop overlapping; the corner
+    agent then has to cover the jump at speed < M while the gap is already open, which leaves
+    small holes. `"blend"` (the default, beyond the thesis) slides continuously between the
+    two: f = w max + (1 - w) min with w = clip(depth / gamma, 0, 1), where depth is how far the
+    neighbours' squares overlap (the smaller of the two axes). At rest depth = gamma, so the
+    grid is the thesis' one; as the neighbours separate the corner agent is already moving in.
+
+    Parameters
+    ----------
+    xy : (N, 2) m, current planar positions (agent 0 the leader)
+    half_sides : (N,) m, current half sides d = tan(phi/2) z, Eq. (7.2)
+    leader_ref : (2,) m, the leader's reference point on the path at the next step
+    gamma : m >= 0, the desired overlap (0: squares just touch)
+    corner_rule : "blend" or "thesis"
+
+    Returns
+    -------
+    (N, 2) m, references (x^r, y^r); row 0 is `leader_ref`.
+    """
+    xy = np.asarray(xy, dtype=float)
+    d = np.asarray(half_sides, dtype=float)
+    sx, sy, h, v = layout.sx, layout.sy, layout.h, layout.v
+    hx, hy, dh = xy[h, 0] * sx, xy[h, 1] * sy, d[h]  # mirrored; garbage where h == -1 (masked)
+    vx, vy, dv = xy[v, 0] * sx, xy[v, 1] * sy, d[v]
+    step = d - gamma
+    # Axis agents, (7.3)-(7.10): one neighbour, the other coordinate is the leader's.
+    ref_x = np.where(sx != 0, hx + dh + step, 0.0)
+    ref_y = np.where(sy != 0, vy + dv + step, 0.0)
+    depth = np.minimum(dh + dv - np.abs(hx - vx), dh + dv - np.abs(hy - vy))
+    if corner_rule == "thesis" or gamma == 0:
+        w = (depth > 0).astype(float)
+    else:
+        w = np.clip(depth / gamma, 0.0, 1.0)
+    ax, bx, ay, by = hx + dh, vx - dv, hy - dh, vy + dv
+    cx = w * np.maximum(ax, bx) + (1 - w) * np.minimum(ax, bx)
+    cy = w * np.maximum(ay, by) + (1 - w) * np.minimum(ay, by)
+    quadrant = (sx != 0) & (sy != 0)
+    ref_x = np.where(quadrant, cx + step, ref_x)
+    ref_y = np.where(quadrant, cy + step, ref_y)
+    out = np.empty_like(xy)
+    out[:, 0] = np.where(sx != 0, sx * ref_x, leader_ref[0])
+    out[:, 1] = np.where(sy != 0, sy * ref_y, leader_ref[1])
+    out[0] = leader_ref
+    return out
+
+
+def formation_offsets(layout: GridLayout, *, half_side: float, gamma: float) -> np.ndarray:
+    """(N, 2) m, positions relative to the leader of the grid at rest with equal half sides.
+
+    Cell (row, col) sits at (2d - gamma) (col, row): the fixed point of `grid_references`
+    when every footprint has half side d. Used for the start of a mission and the rendezvous.
+    """
+    pitch = 2.0 * half_side - gamma
+    return pitch * layout.cells[:, ::-1].astype(float)

@@ -20,6 +20,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
 
 from mascot.plots.swarm import COVERED_COLOR, LEADER_COLOR, _planar_limits, agent_colors
+from mascot.simulation.grid_results import GridResult
 from mascot.simulation.results import SwarmResult
 
 __all__ = ["save_mission_gif"]
@@ -57,8 +58,11 @@ def _burn_footprints(
         mask[j0:j1, i0:i1] = True
 
 
-def _state_at(result: SwarmResult, k: int) -> str:
-    """'recovery' or 'tracking' at sample k (the last sample keeps the state of the last step)."""
+def _state_at(result: SwarmResult | GridResult, k: int) -> str:
+    """The swarm's state at sample k: 'recovery' or 'tracking' for ch. 4 (the last sample keeps
+    the state of the last step), 'rendezvous' or 'mission' for a grid formation."""
+    if isinstance(result, GridResult):
+        return "rendezvous" if k < result.mission_start else "mission"
     step = min(k, len(result.recovery) - 1)
     return "recovery" if step >= 0 and result.recovery[step] else "tracking"
 
@@ -87,7 +91,7 @@ def _draw_static_view(
 
 
 def save_mission_gif(
-    result: SwarmResult,
+    result: SwarmResult | GridResult,
     path: str | Path,
     *,
     fps: int = 10,

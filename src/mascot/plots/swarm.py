@@ -108,12 +108,14 @@ def _polygon_path(polygon: shapely.Polygon) -> MplPath:
     )
 
 
-def _draw_covered_2d(ax: Axes, covered: BaseGeometry | None, alpha: float) -> None:
-    """Fill the covered area (holes left open) in gray on a top view."""
+def _draw_covered_2d(
+    ax: Axes, covered: BaseGeometry | None, alpha: float, color: str = COVERED_COLOR
+) -> None:
+    """Fill the covered area (holes left open) on a top view."""
     for j, polygon in enumerate(_polygons(covered)):
         patch = PathPatch(
             _polygon_path(polygon),
-            facecolor=COVERED_COLOR,
+            facecolor=color,
             edgecolor="0.25",
             linewidth=0.8,
             alpha=alpha,

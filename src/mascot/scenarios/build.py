@@ -21,7 +21,15 @@ from mascot.planners.paths import ArcLengthPath, road_path, semicircle_path, sin
 from mascot.scenarios.schema import RoadPath, SemicirclePath, SinePath, SwarmPathScenario
 from mascot.simulation.swarm import SwarmMission
 
-__all__ = ["build_path", "build_swarm_mission", "check_geometry", "initial_positions"]
+__all__ = [
+    "area_bounds",
+    "build_field",
+    "build_path",
+    "build_swarm_mission",
+    "check_geometry",
+    "check_path",
+    "initial_positions",
+]
 
 
 def build_path(cfg: SinePath | SemicirclePath | RoadPath) -> ArcLengthPath:
@@ -38,6 +46,37 @@ def build_path(cfg: SinePath | SemicirclePath | RoadPath) -> ArcLengthPath:
             center_x=cfg.center_x_m, center_y=cfg.center_y_m, radius=cfg.radius_m
         )
     return road_path(waypoints=np.array(cfg.waypoints_m), corner_radius=cfg.corner_radius_m)
+
+
+def area_bounds(sc) -> tuple[float, float, float, float]:
+    """(xmin, ymin, xmax, ymax) m of a swarm scenario's target area."""
+    return (0.0, 0.0, sc.area.width_m, sc.area.height_m)
+
+
+def build_field(sc) -> BandwidthField:
+    """The bandwidth field of a swarm scenario: drawn from `seed` alone, so scenarios of any
+    strategy with the same seed, area and bandwidth keys fly over the same field."""
+    return BandwidthField.uniform_random(
+        area_bounds(sc),
+        cell_m=sc.bandwidth.cell_m,
+        b_min=sc.bandwidth.min_kbps,
+        b_max=sc.bandwidth.max_kbps,
+        rng=np.random.default_rng(sc.seed),
+        interpolation=sc.bandwidth.interpolation,
+    )
+
+
+def check_path(sc) -> ArcLengthPath:
+    """The scenario's path, after checking it lies inside the area."""
+    path = build_path(sc.path)
+    outside = ~_inside(path.xy, area_bounds(sc))
+    if outside.any():
+        x, y = path.xy[np.argmax(outside)]
+        raise ConfigError(
+            f"path: leaves the area [0, {sc.area.width_m}] x [0, {sc.area.height_m}] m "
+            f"(at x={x:.1f}, y={y:.1f}); move the path or enlarge area.width_m/area.height_m"
+        )
+    return path
 
 
 def initial_positions(
@@ -62,15 +101,8 @@ def _inside(xy: np.ndarray, bounds: tuple[float, float, float, float]) -> np.nda
 
 def check_geometry(sc: SwarmPathScenario) -> tuple[ArcLengthPath, np.ndarray]:
     """The path and the start positions, after checking both lie inside the area."""
-    bounds = (0.0, 0.0, sc.area.width_m, sc.area.height_m)
-    path = build_path(sc.path)
-    outside = ~_inside(path.xy, bounds)
-    if outside.any():
-        x, y = path.xy[np.argmax(outside)]
-        raise ConfigError(
-            f"path: leaves the area [0, {sc.area.width_m}] x [0, {sc.area.height_m}] m "
-            f"(at x={x:.1f}, y={y:.1f}); move the path or enlarge area.width_m/area.height_m"
-        )
+    bounds = area_bounds(sc)
+    path = check_path(sc)
     pos0 = initial_positions(
         path, sc.swarm.n_agents, spacing=sc.swarm.initial_spacing_m, z0=sc.swarm.initial_altitude_m
     )
@@ -85,7 +117,7 @@ def check_geometry(sc: SwarmPathScenario) -> tuple[ArcLengthPath, np.ndarray]:
 def build_swarm_mission(sc: SwarmPathScenario) -> SwarmMission:
     """Wire a ch. 4 mission from its scenario; raises ConfigError for geometric misfits."""
     path, pos0 = check_geometry(sc)
-    bounds = (0.0, 0.0, sc.area.width_m, sc.area.height_m)
+    bounds = area_bounds(sc)
     n = sc.swarm.n_agents
     nm, tan_half = sc.nmpc, float(np.tan(np.deg2rad(sc.camera.aperture_deg) / 2))
     z_min, z_max = sc.altitude.z_min_m, sc.altitude.z_max_m
@@ -125,15 +157,7 @@ def build_swarm_mission(sc: SwarmPathScenario) -> SwarmMission:
         for role, names in (("leader", LEADER_WEIGHT_NAMES), ("follower", FOLLOWER_WEIGHT_NAMES))
         for state in ("tracking", "recovery")
     }  # a weight a cost does not have (w_p in J_1,S, w_f in J_i,T, ...) is 0
-    rng = np.random.default_rng(sc.seed)
-    field = BandwidthField.uniform_random(
-        bounds,
-        cell_m=sc.bandwidth.cell_m,
-        b_min=sc.bandwidth.min_kbps,
-        b_max=sc.bandwidth.max_kbps,
-        rng=rng,
-        interpolation=sc.bandwidth.interpolation,
-    )
+    field = build_field(sc)
     return SwarmMission(
         controllers=controllers,
         path=path,

@@ -12,6 +12,7 @@ from typing import Any
 from pydantic import BaseModel
 
 from mascot.errors import ConfigError
+from mascot.scenarios.grid_schema import SwarmGridScenario
 from mascot.scenarios.microgrid_schema import MicrogridScenario
 from mascot.scenarios.schema import SwarmPathScenario
 
@@ -20,6 +21,7 @@ __all__ = ["EXPERIMENTS_DIR", "SCENARIO_MODELS", "named_scenarios", "scenario_mo
 # (kind, strategy) -> model; strategy None for kinds that have a single one.
 SCENARIO_MODELS: dict[tuple[str, str | None], type[BaseModel]] = {
     ("swarm", "predefined_path"): SwarmPathScenario,
+    ("swarm", "grid"): SwarmGridScenario,
     ("microgrid", None): MicrogridScenario,
 }
 

@@ -175,7 +175,7 @@ class NmpcConfig(_Strict):
     nc: Annotated[int, Field(ge=1, le=50)] = 2
     r_overlap: Annotated[float, Field(gt=0, lt=1)] = 0.4
     r_safe_m: Positive = 2.0
-    collision_margin_m: NonNegative = 0.25
+    collision_margin_m: NonNegative = 0.4
     leader_uxy_max_mps: Positive = 0.7
     follower_uxy_max_mps: Positive = 1.0
     uz_max_mps: Positive = 0.1

@@ -12,11 +12,29 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["SwarmResult"]
+__all__ = ["NpzTrace", "SwarmResult"]
+
+_SCALARS = {"float": float, "bool": bool, "int": int}
+
+
+class NpzTrace:
+    """Save/read a frozen dataclass of arrays and scalars as an uncompressed `.npz` (no pickles)."""
+
+    def save(self, path: str | Path) -> None:
+        np.savez(Path(path), **{k: np.asarray(v) for k, v in asdict(self).items()})
+
+    @classmethod
+    def read(cls, path: str | Path):
+        with np.load(Path(path), allow_pickle=False) as data:
+            values = {}
+            for f in fields(cls):
+                cast = _SCALARS.get(f.type if isinstance(f.type, str) else f.type.__name__)
+                values[f.name] = cast(data[f.name]) if cast else data[f.name]
+        return cls(**values)
 
 
 @dataclass(frozen=True)
-class SwarmResult:
+class SwarmResult(NpzTrace):
     """Everything a swarm mission produced, as arrays with SI units.
 
     Attributes
@@ -64,21 +82,3 @@ class SwarmResult:
     def half_sides(self) -> np.ndarray:
         """(T+1, N) m, half side R_i of each square footprint, Eq. (4.8): R = z tan(phi/2)."""
         return self.positions[:, :, 2] * np.tan(np.deg2rad(self.aperture_deg) / 2.0)
-
-    def save(self, path: str | Path) -> None:
-        """Write all arrays to an uncompressed `.npz` (no pickles)."""
-        np.savez(Path(path), **{k: np.asarray(v) for k, v in asdict(self).items()})
-
-    @classmethod
-    def read(cls, path: str | Path) -> SwarmResult:
-        with np.load(Path(path), allow_pickle=False) as data:
-            values = {}
-            for f in fields(cls):
-                arr = data[f.name]
-                if f.type in ("float", float):
-                    values[f.name] = float(arr)
-                elif f.type in ("bool", bool):
-                    values[f.name] = bool(arr)
-                else:
-                    values[f.name] = arr
-        return cls(**values)

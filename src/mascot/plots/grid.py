@@ -1,0 +1,180 @@
+"""Figures of a grid-formation mission (thesis ch. 7, Figs. 7.4.1-7.4.4, plus CP(t)).
+
+Every function takes a `GridResult` and returns a Figure built without pyplot. Times are
+mission time (t = 0 when the mission proper starts, after any rendezvous).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
+from shapely.geometry.base import BaseGeometry
+
+from mascot.metrics.coverage import swept_area
+from mascot.metrics.formation import circularity
+from mascot.metrics.grid import sample_indices
+from mascot.plots.files import save_figures
+from mascot.plots.swarm import LEADER_COLOR, _draw_covered_2d, _planar_limits, agent_colors
+from mascot.simulation.grid_results import GridResult
+
+__all__ = [
+    "SNAPSHOT_TIMES_S",
+    "plot_altitude_tracking",
+    "plot_circularity",
+    "plot_control_inputs",
+    "plot_grid_coverage",
+    "plot_leader_velocity",
+    "save_grid_plots",
+]
+
+SNAPSHOT_TIMES_S = (10.4, 150.0)  # the snapshots of Fig. 7.4.1
+COVERED_BLUE = "lightskyblue"
+PATH_COLOR = "tab:orange"
+_AXES = ("x", "y", "z")
+
+
+def _mission_time(result: GridResult) -> np.ndarray:
+    return result.time[result.mission_start :] - result.time[result.mission_start]
+
+
+def _cell_label(result: GridResult, a: int) -> str:
+    r, c = result.cells[a]
+    return "leader (0, 0)" if a == 0 else f"({r}, {c})"
+
+
+def plot_grid_coverage(result: GridResult, covered: BaseGeometry | None = None) -> Figure:
+    """Fig. 7.4.1: covered area, path, trajectories and two footprint snapshots on the plane."""
+    k0 = result.mission_start
+    pos = result.positions[k0:]
+    fig = Figure(figsize=(9.0, 6.5), layout="constrained")
+    ax = fig.add_subplot()
+    _draw_covered_2d(ax, covered, alpha=0.5, color=COVERED_BLUE)
+    for a in range(1, result.n_agents):
+        ax.plot(
+            *pos[:, a, :2].T, color="0.45", linewidth=0.7, label="followers" if a == 1 else None
+        )
+    ax.plot(*result.path_xy.T, "--", color=PATH_COLOR, linewidth=1.6, label="reference path")
+    ax.plot(*pos[:, 0, :2].T, color=LEADER_COLOR, linewidth=1.6, label="leader")
+    ax.plot(*pos[0, 0, :2], "o", color="k", markersize=7, label="start")
+    ax.plot(*pos[-1, 0, :2], "*", color="k", markersize=11, label="end")
+    t = _mission_time(result)
+    for j, ts in enumerate(SNAPSHOT_TIMES_S):
+        k = int(np.searchsorted(t, min(ts, t[-1])))
+        d = result.half_sides[k0 + k]
+        for a in range(result.n_agents):
+            x, y = pos[k, a, :2]
+            ax.add_patch(
+                Rectangle(
+                    (x - d[a], y - d[a]),
+                    2 * d[a],
+                    2 * d[a],
+                    fill=False,
+                    edgecolor=("k", "tab:red")[j],
+                    linewidth=0.9,
+                    label=f"FoVs at t = {t[k]:.1f} s" if a == 0 else None,
+                )
+            )
+        ax.plot(*pos[k, 0, :2], "+", color=("k", "tab:red")[j], markersize=12, mew=2)
+    xlim, ylim = _planar_limits(result)
+    ax.set(xlim=xlim, ylim=ylim, aspect="equal", xlabel="x [m]", ylabel="y [m]")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.1), ncols=4, fontsize=8)
+    area = f", {covered.area:.0f} m² covered" if covered is not None else ""
+    ax.set_title(f"Grid formation, N = {result.n_agents}{area}")
+    return fig
+
+
+def plot_altitude_tracking(result: GridResult) -> Figure:
+    """Fig. 7.4.2: altitude z and its bandwidth reference z^r (4.19) for each agent."""
+    k0, n = result.mission_start, result.n_agents
+    t = _mission_time(result)
+    cols = min(3, n)
+    rows = int(np.ceil(n / cols))
+    fig = Figure(figsize=(3.3 * cols, 2.2 * rows + 0.6), layout="constrained")
+    axes = fig.subplots(rows, cols, sharex=True, sharey=True, squeeze=False).ravel()
+    for a, ax in enumerate(axes):
+        if a >= n:
+            ax.set_visible(False)
+            continue
+        ax.plot(t[:-1], result.references[k0:, a, 2], color="tab:orange", lw=1.0, label="$z^r$")
+        ax.plot(t, result.positions[k0:, a, 2], color=LEADER_COLOR, lw=1.0, label="z")
+        ax.set_title(_cell_label(result, a), fontsize=9)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.supxlabel("t [s]")
+    fig.supylabel("altitude [m]")
+    return fig
+
+
+def plot_control_inputs(result: GridResult) -> Figure:
+    """Fig. 7.4.3: accelerations u_x, u_y, u_z of (7.27) for every agent."""
+    k0 = result.mission_start
+    t = _mission_time(result)[:-1]
+    colors = agent_colors(result.n_agents)
+    fig = Figure(figsize=(9.0, 6.5), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
+    for c, ax in enumerate(axes):
+        for a in range(result.n_agents):
+            ax.plot(
+                t,
+                result.inputs[k0:, a, c],
+                color=colors[a],
+                lw=1.2 if a == 0 else 0.7,
+                label=_cell_label(result, a),
+            )
+        ax.set_ylabel(f"$u_{_AXES[c]}$ [m/s²]")
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("t [s]")
+    axes[0].legend(ncols=5, fontsize=7, loc="upper right")
+    return fig
+
+
+def plot_leader_velocity(result: GridResult) -> Figure:
+    """Fig. 7.4.4: the leader's velocity components inside the bound +-M."""
+    k0, m = result.mission_start, result.m_mps
+    t = _mission_time(result)
+    fig = Figure(figsize=(9.0, 5.5), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
+    for c, ax in enumerate(axes):
+        ax.plot(t, result.velocities[k0:, 0, c], color=LEADER_COLOR, lw=1.0)
+        for bound in (-m, m):
+            ax.axhline(bound, color="tab:red", linestyle="--", lw=1.0)
+        ax.set(ylabel=f"$v_{_AXES[c]}$ [m/s]", ylim=(-1.15 * m, 1.15 * m))
+        ax.grid(alpha=0.3)
+    axes[0].set_title(f"Leader velocities; dashed: the bound ±M = ±{m:g} m/s")
+    axes[-1].set_xlabel("t [s]")
+    return fig
+
+
+def plot_circularity(series: dict[str, tuple[np.ndarray, np.ndarray]]) -> Figure:
+    """Circularity CP(t) (7.39) of one or more runs: label -> (time s, CP); Fig. 7.4.6."""
+    fig = Figure(figsize=(9.0, 4.0), layout="constrained")
+    ax = fig.add_subplot()
+    for label, (t, cp) in series.items():
+        ax.plot(t, cp, lw=1.0, label=f"{label} (mean {cp.mean():.2f})")
+    ax.set(xlabel="t [s]", ylabel="CP(t)", ylim=(0, 1))
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=9)
+    return fig
+
+
+def save_grid_plots(result: GridResult, out_dir: str | Path, *, sample_s: float) -> list[Path]:
+    """Write the ch. 7 figures of one run as PNGs into `out_dir`."""
+    k0 = result.mission_start
+    idx = k0 + sample_indices(len(result.time) - k0, int(round(sample_s / result.ts_s)))
+    covered = swept_area(result.positions[idx], aperture_deg=result.aperture_deg)
+    t = result.time[idx] - result.time[k0]
+    cp = circularity(result.positions[idx], aperture_deg=result.aperture_deg)
+    return save_figures(
+        {
+            "coverage_trajectories.png": lambda: plot_grid_coverage(result, covered),
+            "altitude_tracking.png": lambda: plot_altitude_tracking(result),
+            "control_inputs.png": lambda: plot_control_inputs(result),
+            "leader_velocity.png": lambda: plot_leader_velocity(result),
+            "circularity.png": lambda: plot_circularity({"grid formation": (t, cp)}),
+        },
+        out_dir,
+    )

@@ -1,0 +1,126 @@
+"""Scenario files of the grid formation (thesis ch. 7): `kind = "swarm"`, `strategy = "grid"`.
+
+Every key is documented in docs/scenarios.md. The shared sections (area, bandwidth, altitude,
+camera, path) are the ch. 4 ones, so a comparison can give both strategies the same values.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import Field, field_validator, model_validator
+
+from mascot.planners.grid_formation import check_admissible
+from mascot.scenarios.schema import (
+    AltitudeConfig,
+    AreaConfig,
+    BandwidthConfig,
+    CameraConfig,
+    NonNegative,
+    OutputConfig,
+    PathConfig,
+    Positive,
+    ScenarioBase,
+    SinePath,
+    _Strict,
+)
+
+__all__ = ["GridConfig", "SwarmGridScenario"]
+
+THREE_BY_THREE = [(i, j) for i in (0, 1, -1) for j in (0, 1, -1)]
+DEFAULT_PATH_SPEED_MPS = 0.3  # see docs/thesis-notes.md: the pursuit lag must stay below gamma
+
+
+class GridSimulation(_Strict):
+    ts_s: Positive = 0.01
+    max_time_s: Positive = 600.0
+
+
+class GridConfig(_Strict):
+    """The formation (Definition 1), the controller (7.27) and how the swarm gets into it."""
+
+    cells: Annotated[list[tuple[int, int]], Field(min_length=1)] = THREE_BY_THREE
+    kp: Positive = 5.0
+    kd: Positive = 5.0
+    m_mps: Positive = 1.0
+    gamma_m: NonNegative = 2.0
+    corner_rule: Literal["blend", "thesis"] = "blend"
+    initial_altitude_m: Positive = 6.0
+    r_safe_m: Positive = 2.0
+    start: Literal["grid", "random"] = "grid"
+    start_box_m: Positive = 60.0
+    start_min_separation_m: Positive = 6.0
+    rendezvous_speed_mps: Positive = 0.5
+    rendezvous_tolerance_m: Positive = 0.1
+
+    @field_validator("cells")
+    @classmethod
+    def _admissible(cls, cells: list[tuple[int, int]]) -> list[tuple[int, int]]:
+        return check_admissible(cells, key="grid.cells")  # a ConfigError is a ValueError
+
+    @model_validator(mode="after")
+    def _rendezvous(self) -> GridConfig:
+        if self.rendezvous_speed_mps >= self.m_mps:
+            raise ValueError(
+                f"grid.rendezvous_speed_mps: must be < grid.m_mps ({self.m_mps}), "
+                f"got {self.rendezvous_speed_mps}"
+            )
+        need = 2 * np.sqrt(2) * self.r_safe_m  # D / sqrt(2) >= 2 r_safe, planners.rendezvous
+        if self.start == "random" and self.start_min_separation_m < need:
+            raise ValueError(
+                f"grid.start_min_separation_m: must be >= 2 sqrt(2) r_safe_m = {need:.2f} m so "
+                f"the rendezvous keeps agents {2 * self.r_safe_m} m apart, "
+                f"got {self.start_min_separation_m}"
+            )
+        return self
+
+
+class GridMetricsConfig(_Strict):
+    sample_s: Positive = 0.1
+
+
+class SwarmGridScenario(ScenarioBase):
+    """Grid formation with the bounded-velocity controller on a predefined path, thesis ch. 7."""
+
+    kind: Literal["swarm"] = "swarm"
+    strategy: Literal["grid"] = "grid"
+    simulation: GridSimulation = GridSimulation()
+    area: AreaConfig = AreaConfig()
+    bandwidth: BandwidthConfig = BandwidthConfig()
+    altitude: AltitudeConfig = AltitudeConfig(z_min_m=6.0, z_max_m=15.0)
+    camera: CameraConfig = CameraConfig()
+    grid: GridConfig = GridConfig()
+    path: PathConfig = SinePath()
+    metrics: GridMetricsConfig = GridMetricsConfig()
+    output: OutputConfig = OutputConfig()
+
+    @property
+    def path_speed_mps(self) -> float:
+        return self.path.speed_mps or DEFAULT_PATH_SPEED_MPS
+
+    @model_validator(mode="after")
+    def _consistent(self) -> SwarmGridScenario:
+        g, alt = self.grid, self.altitude
+        if not alt.z_min_m <= g.initial_altitude_m <= alt.z_max_m:
+            raise ValueError(
+                f"grid.initial_altitude_m: must lie in [altitude.z_min_m, altitude.z_max_m]"
+                f" = [{alt.z_min_m}, {alt.z_max_m}], got {g.initial_altitude_m}"
+            )
+        if self.path_speed_mps >= g.m_mps:
+            raise ValueError(
+                f"path.speed_mps: must be < grid.m_mps ({g.m_mps}): the leader cannot keep up "
+                f"with a faster reference, got {self.path_speed_mps}"
+            )
+        d0 = g.initial_altitude_m * np.tan(np.deg2rad(self.camera.aperture_deg) / 2)
+        if g.gamma_m >= 2 * d0:
+            raise ValueError(
+                f"grid.gamma_m: must be < a footprint's side at the initial altitude "
+                f"({2 * d0:.2f} m), got {g.gamma_m}"
+            )
+        if self.metrics.sample_s < self.simulation.ts_s:
+            raise ValueError(
+                f"metrics.sample_s: must be >= simulation.ts_s ({self.simulation.ts_s}), "
+                f"got {self.metrics.sample_s}"
+            )
+        return self
