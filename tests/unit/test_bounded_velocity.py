@@ -62,3 +62,24 @@ def test_theorem_bounded_velocity_and_convergence(kp, kd, m, x0, v_frac, xr):
     vl = lyapunov(x, v, xr, kp=kp, m=m)
     # V never increases (7.35), up to RK4's local error.
     assert np.all(np.diff(vl) <= 1e-9 * (1 + vl[:-1]))
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.floats(0.05, 0.6), st.floats(1.0, 9.0), st.floats(1.0, 9.0))
+def test_a_moving_reference_is_trailed_by_the_predicted_lag(frac, kp, kd):
+    """pursuit_lag: a ramp reference at speed v < M is tracked at speed v, trailing by
+    (K_d / K_p) tan^2(pi v / 2M) / v once the transient has died out."""
+    from mascot.simulation.grid_mission import pursuit_lag
+
+    m = 1.0
+    v = frac * m
+    lag = pursuit_lag(v, kp=kp, kd=kd, m=m)
+
+    def f(t, y):
+        return [y[1], bounded_velocity_control(y[0], y[1], v * t, kp=kp, kd=kd, m=m)]
+
+    t_end = 400.0  # > 30 time constants of the slowest loop in the sampled range
+    sol = solve_ivp(f, (0, t_end), [0.0, 0.0], method="DOP853", rtol=1e-10, atol=1e-12)
+    x, vel = sol.y[:, -1]
+    assert vel == pytest.approx(v, rel=1e-4)
+    assert v * t_end - x == pytest.approx(lag, rel=1e-3)

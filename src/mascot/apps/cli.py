@@ -6,6 +6,7 @@ traceback), 1 when a check it runs fails.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
 import warnings
@@ -191,6 +192,50 @@ def reproduce(
     if not quiet:
         typer.echo(report.read_text())
         out.print(f"report in [bold]{report}[/]")
+
+
+@app.command()
+def compare(
+    comparison: Annotated[Path, typer.Argument(help="Comparison TOML file (kind = comparison).")],
+    out_dir: Annotated[
+        Path | None, typer.Option("--out", help="Output folder [out/<comparison>].")
+    ] = None,
+    overrides: SetOption = None,
+    quiet: QuietOption = False,
+) -> None:
+    """Run several strategies on the same path and bandwidth; compare area and circularity."""
+    from mascot.apps.compare import HEADLINE_KEYS, load_comparison, run_comparison
+    from mascot.apps.pipeline import runner_for
+
+    try:
+        spec = load_comparison(comparison, overrides)
+        target = out_dir or Path("out") / comparison.stem
+        with contextlib.ExitStack() as stack:
+
+            def bar(label: str):
+                stack.close()  # one live progress bar at a time: finish the previous run's
+                sc = dict(spec.scenarios)[label]
+                return stack.enter_context(
+                    progress_bar(label, runner_for(sc).horizon(sc), quiet=quiet)
+                )
+
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                table = run_comparison(spec, target, progress=bar)
+    except ConfigError as err:
+        raise _fail(str(err)) from None
+    for w in {str(w.message) for w in caught}:
+        console.print(f"[yellow]warning:[/] {escape(w)}", highlight=False)
+    if quiet:
+        return
+    view = Table(show_header=True, header_style="bold")
+    view.add_column("metric")
+    for label in table:
+        view.add_column(escape(label), justify="right")
+    for key in HEADLINE_KEYS:
+        view.add_row(key, *(_shown(table[label][key]) for label in table))
+    out.print(view)
+    out.print(f"results in [bold]{target}[/]")
 
 
 @app.command()

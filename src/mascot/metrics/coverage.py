@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+from mascot.metrics.formation import circularity, coverage_gaps
 from mascot.models.camera import swept_footprints
 from mascot.simulation.results import SwarmResult
 from mascot.simulation.swarm import detachment_ratios
@@ -71,6 +72,8 @@ def swarm_metrics(
     detached = (ratios >= 1.0).any(axis=1) if ratios.size else np.zeros(len(result.time), bool)
     leader_err = np.linalg.norm(result.positions[:, 0, :2] - result.path_ref, axis=1)
     speeds = np.abs(result.inputs)
+    cp = circularity(result.positions, aperture_deg=result.aperture_deg)
+    disconnected, holes = coverage_gaps(result.positions, aperture_deg=result.aperture_deg)
     solve = result.solve_ms.ravel()
 
     def rmse(e: np.ndarray) -> list[float] | None:  # None (JSON null) when there is no sample
@@ -87,6 +90,9 @@ def swarm_metrics(
         "time_in_recovery_s": float(result.recovery.sum() * result.ts_s),
         "recovery_entries": rising_edges(result.recovery),
         "detachment_events": rising_edges(detached),
+        "circularity_mean": float(cp.mean()),
+        "circularity_min": float(cp.min()),
+        "coverage_gap_time_s": float(np.sum(disconnected | holes) * result.ts_s),
         "altitude_rmse_m": {
             "per_agent": rmse(err),
             "overall": float(np.sqrt(np.mean(err**2))),

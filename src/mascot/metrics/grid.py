@@ -61,7 +61,7 @@ def grid_metrics(
         "circularity_min": float(cp.min()),
         "detachment_events": rising_edges(gap),
         "detachment_steps": int(gap.sum()),
-        "detachment_time_s": float(gap.sum() * ts),
+        "coverage_gap_time_s": float(gap.sum() * ts),
         "disconnected_steps": int(disconnected.sum()),
         "hole_steps": int(holes.sum()),
         "max_speed_mps": {"x": float(speed[0]), "y": float(speed[1]), "z": float(speed[2])},

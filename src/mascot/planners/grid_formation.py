@@ -137,9 +137,12 @@ def grid_references(
     with f = min when the two neighbours' squares do not overlap (Fig. 7.2.2(a)-(c): a gap
     between them must be closed by this agent) and f = max when they overlap (Fig. 7.2.2(d):
     the tight corner), and the centre is the corner plus d - gamma on each axis. Mirrored back,
-    this is (7.15)-(7.26) as printed except two typos we correct: (7.20)/(7.22) add
-    d_(-p+1,-q) where the agent's own half side is subtracted, and (7.23)/(7.25) swap the signs
-    of the two edges. Axis agents follow (7.3)-(7.10).
+    this is (7.11)-(7.19), (7.21) as printed. The bottom-half equations have typos we correct:
+    (7.20), (7.22), (7.24), (7.26) print the upper half's y edges (y_h - d_h, y_v + d_v), but
+    below the axis the neighbour v is above the agent, so the edges facing it are y_h + d_h and
+    y_v - d_v (taken literally, the agent would aim at v's far edge); (7.23), (7.25) swap the x
+    edges the same way; and (7.20), (7.22) add d_(-p+1,-q) where the agent's own half side is
+    subtracted. Axis agents follow (7.3)-(7.10).
 
     `corner_rule="thesis"` switches f abruptly when the neighbours stop overlapping; the corner
     agent then has to cover the jump at speed < M while the gap is already open, which leaves

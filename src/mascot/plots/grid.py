@@ -16,7 +16,7 @@ from shapely.geometry.base import BaseGeometry
 from mascot.metrics.coverage import swept_area
 from mascot.metrics.formation import circularity
 from mascot.metrics.grid import sample_indices
-from mascot.plots.files import save_figures
+from mascot.plots.files import TAB10, save_figures
 from mascot.plots.swarm import LEADER_COLOR, _draw_covered_2d, _planar_limits, agent_colors
 from mascot.simulation.grid_results import GridResult
 
@@ -34,6 +34,7 @@ SNAPSHOT_TIMES_S = (10.4, 150.0)  # the snapshots of Fig. 7.4.1
 COVERED_BLUE = "lightskyblue"
 PATH_COLOR = "tab:orange"
 _AXES = ("x", "y", "z")
+_TRANSIENT_S = 5.0  # control inputs: the initial climb, drawn clipped
 
 
 def _mission_time(result: GridResult) -> np.ndarray:
@@ -56,8 +57,8 @@ def plot_grid_coverage(result: GridResult, covered: BaseGeometry | None = None) 
         ax.plot(
             *pos[:, a, :2].T, color="0.45", linewidth=0.7, label="followers" if a == 1 else None
         )
-    ax.plot(*result.path_xy.T, "--", color=PATH_COLOR, linewidth=1.6, label="reference path")
-    ax.plot(*pos[:, 0, :2].T, color=LEADER_COLOR, linewidth=1.6, label="leader")
+    ax.plot(*pos[:, 0, :2].T, color=LEADER_COLOR, linewidth=2.2, label="leader")
+    ax.plot(*result.path_xy.T, "--", color=PATH_COLOR, linewidth=1.4, label="reference path")
     ax.plot(*pos[0, 0, :2], "o", color="k", markersize=7, label="start")
     ax.plot(*pos[-1, 0, :2], "*", color="k", markersize=11, label="end")
     t = _mission_time(result)
@@ -114,13 +115,27 @@ def plot_control_inputs(result: GridResult) -> Figure:
     k0 = result.mission_start
     t = _mission_time(result)[:-1]
     colors = agent_colors(result.n_agents)
+    u = result.inputs[k0:]
     fig = Figure(figsize=(9.0, 6.5), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
     for c, ax in enumerate(axes):
+        # The first seconds' climb to z^r peaks far above the rest: clip it so the mission shows.
+        settled = np.abs(u[t > _TRANSIENT_S, :, c])
+        peak = float(np.abs(u[..., c]).max()) if u.size else 0.0
+        if settled.size and 1.2 * settled.max() < peak:
+            lim = 1.2 * settled.max()
+            ax.set_ylim(-lim, lim)
+            ax.text(
+                0.01,
+                0.92,
+                f"clipped: peak {peak:.2g} m/s² before t = {_TRANSIENT_S:g} s",
+                transform=ax.transAxes,
+                fontsize=8,
+            )
         for a in range(result.n_agents):
             ax.plot(
                 t,
-                result.inputs[k0:, a, c],
+                u[:, a, c],
                 color=colors[a],
                 lw=1.2 if a == 0 else 0.7,
                 label=_cell_label(result, a),
@@ -149,12 +164,14 @@ def plot_leader_velocity(result: GridResult) -> Figure:
     return fig
 
 
-def plot_circularity(series: dict[str, tuple[np.ndarray, np.ndarray]]) -> Figure:
+def plot_circularity(
+    series: dict[str, tuple[np.ndarray, np.ndarray]], colors: tuple[str, ...] = TAB10
+) -> Figure:
     """Circularity CP(t) (7.39) of one or more runs: label -> (time s, CP); Fig. 7.4.6."""
     fig = Figure(figsize=(9.0, 4.0), layout="constrained")
     ax = fig.add_subplot()
-    for label, (t, cp) in series.items():
-        ax.plot(t, cp, lw=1.0, label=f"{label} (mean {cp.mean():.2f})")
+    for (label, (t, cp)), color in zip(series.items(), colors, strict=False):
+        ax.plot(t, cp, lw=1.0, color=color, label=f"{label} (mean {cp.mean():.2f})")
     ax.set(xlabel="t [s]", ylabel="CP(t)", ylim=(0, 1))
     ax.grid(alpha=0.3)
     ax.legend(fontsize=9)

@@ -1,0 +1,164 @@
+"""`mascot compare <file>`: fly several strategies over the same ground and compare them.
+
+Each run is a full `mascot run` (its own folder with metrics, trace and plots); the comparison
+adds `comparison.json` (the headline numbers side by side), the covered areas on one map
+(Fig. 7.4.5) and CP(t) of every run (Fig. 7.4.6), and `report.md`. The output folder is built
+in a hidden sibling and renamed into place, so a failed comparison leaves nothing behind.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import tempfile
+import tomllib
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from pydantic import BaseModel, ValidationError
+
+from mascot.errors import ConfigError
+from mascot.scenarios.comparison_schema import ComparisonFile
+from mascot.scenarios.loading import _format_error, load_scenario
+
+__all__ = ["HEADLINE_KEYS", "Comparison", "load_comparison", "run_comparison"]
+
+# The numbers compared, all present in both strategies' metrics.json.
+HEADLINE_KEYS = (
+    "covered_area_m2",
+    "covered_area_in_target_m2",
+    "circularity_mean",
+    "circularity_min",
+    "coverage_gap_time_s",
+    "mission_time_s",
+    "min_distance_m",
+)
+
+
+@dataclass(frozen=True)
+class Comparison:
+    spec: ComparisonFile
+    scenarios: list[tuple[str, BaseModel]]  # (label, resolved scenario)
+
+
+def load_comparison(path: str | Path, overrides: list[str] | None = None) -> Comparison:
+    """Read a comparison file and its scenarios; check the `same` sections agree."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"comparison file {str(path)!r}: not found")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as err:
+        raise ConfigError(f"comparison file {str(path)!r}: invalid TOML ({err})") from None
+    if data.get("kind") != "comparison":
+        raise ConfigError(f"kind: {str(path)!r} is not a comparison file; run it with mascot run")
+    try:
+        spec = ComparisonFile.model_validate(data)
+    except ValidationError as err:
+        raise ConfigError(_format_error(err, data)) from None
+    scenarios = []
+    for k, run in enumerate(spec.runs):
+        try:
+            sc = load_scenario(path.parent / run.scenario, [*run.set, *(overrides or [])])
+        except ConfigError as err:
+            raise ConfigError(f"runs[{k}] ({run.label}): {err}") from None
+        scenarios.append((run.label, sc))
+    first_label, first = scenarios[0]
+    for label, sc in scenarios[1:]:
+        for key in spec.same:
+            a, b = first.model_dump(mode="json")[key], sc.model_dump(mode="json")[key]
+            if a != b:
+                raise ConfigError(
+                    f"same: {key} differs between {first_label!r} and {label!r} "
+                    f"({a} vs {b}); set it equal in runs[].set or drop it from `same`"
+                )
+    return Comparison(spec, scenarios)
+
+
+def _slug(label: str) -> str:
+    return re.sub(r"[^a-z0-9]+", "_", label.lower()).strip("_")
+
+
+def _shape_series(result, sample_s: float):
+    """(times s, positions) of a run's mission at about `sample_s` (ch. 4 traces: every sample)."""
+    from mascot.metrics.grid import sample_indices
+
+    k0 = getattr(result, "mission_start", 0)
+    every = int(round(sample_s / result.ts_s))
+    idx = k0 + sample_indices(len(result.time) - k0, every)
+    return result.time[idx] - result.time[k0], result.positions[idx]
+
+
+def run_comparison(
+    comparison: Comparison,
+    out_dir: str | Path,
+    *,
+    progress: Callable[[str], Callable[[float, float], None] | None] | None = None,
+) -> dict[str, dict]:
+    """Run every scenario into `out_dir/<label>/`, then the side-by-side outputs.
+
+    `progress(label)` may return a progress callback for that run. Returns
+    {label: {headline key: value}} (also written as comparison.json).
+    """
+    from mascot.apps.pipeline import run_scenario
+    from mascot.metrics.coverage import swept_area
+    from mascot.metrics.formation import circularity
+    from mascot.plots.comparison import save_comparison_plots
+
+    out_dir = Path(out_dir)
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
+    tmp.chmod(0o755)
+    try:
+        table, covered, cps = {}, {}, {}
+        for label, sc in comparison.scenarios:
+            output = run_scenario(sc, tmp / _slug(label), progress=progress and progress(label))
+            table[label] = {key: output.metrics.get(key) for key in HEADLINE_KEYS}
+            t, pos = _shape_series(output.result, comparison.spec.sample_s)
+            aperture = output.result.aperture_deg
+            covered[label] = swept_area(pos, aperture_deg=aperture)
+            cps[label] = (t, circularity(pos, aperture_deg=aperture))
+        path_xy = output.result.path_xy
+        (tmp / "comparison.json").write_text(json.dumps(table, indent=2) + "\n")
+        (tmp / "report.md").write_text(_report(comparison, table))
+        save_comparison_plots(covered, cps, path_xy, tmp)
+        if out_dir.exists():
+            shutil.rmtree(out_dir)
+        tmp.rename(out_dir)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return table
+
+
+def _report(comparison: Comparison, table: dict[str, dict]) -> str:
+    labels = list(table)
+    lines = [
+        f"# {comparison.spec.name}",
+        "",
+        comparison.spec.description,
+        "",
+        f"Same in every run: {', '.join(comparison.spec.same)}.",
+        "",
+        "| metric | " + " | ".join(labels) + " |",
+        "| --- |" + " ---: |" * len(labels),
+    ]
+    for key in HEADLINE_KEYS:
+        cells = [table[label][key] for label in labels]
+        shown = [f"{v:.4g}" if isinstance(v, float) else str(v) for v in cells]
+        lines.append(f"| {key} | " + " | ".join(shown) + " |")
+    base = table[labels[-1]]
+    for label in labels[:-1]:
+        for key in ("covered_area_m2", "circularity_mean"):
+            a, b = table[label][key], base[key]
+            if isinstance(a, float) and isinstance(b, float) and b > 0:
+                lines.append(f"\n{label} / {labels[-1]}, {key}: {a / b:.3f}")
+    lines += [
+        "",
+        "Figures: coverage_comparison.png (Fig. 7.4.5), circularity_comparison.png "
+        "(Fig. 7.4.6); each run's own folder holds its metrics, trace and plots.",
+        "",
+    ]
+    return "\n".join(lines)

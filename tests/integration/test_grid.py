@@ -1,0 +1,154 @@
+"""The grid formation of thesis ch. 7 end to end: the thesis' claims on the shipped scenario,
+the rendezvous, the comparison with ch. 4, and bad input at the command line."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from mascot.apps.compare import load_comparison
+from mascot.apps.pipeline import simulate
+from mascot.errors import ConfigError
+from mascot.metrics.coverage import min_pairwise_distance
+from mascot.scenarios.loading import load_scenario
+from mascot.simulation.grid_results import GridResult
+
+EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
+GRID = EXPERIMENTS / "ch7_grid_n9.toml"
+COMPARISON = EXPERIMENTS / "ch7_vs_ch4_n9.toml"
+PATH_TOL_M = 0.5  # leader cross-track error: well inside the 12-30 m footprints
+ZOH_TOL_M = 1e-12  # the double integrator is integrated exactly for a held input
+
+
+@pytest.fixture(scope="module")
+def shipped():
+    return simulate(load_scenario(GRID))
+
+
+def test_shipped_mission_meets_the_thesis_claims(shipped):
+    r, m = shipped.result, shipped.metrics
+    assert m["mission_complete"]
+    assert m["coverage_gap_time_s"] == 0 and m["detachment_events"] == 0  # gamma = 2 (Sec. 7.4)
+    for axis in "xyz":
+        assert m["max_speed_mps"][axis] < r.m_mps  # the theorem's bound, |v| < M
+    assert m["leader_path_error_rmse_m"] < PATH_TOL_M and m["leader_path_error_max_m"] < 1.0
+    assert m["min_distance_m"] > m["safety_distance_m"]
+    z = r.positions[r.mission_start :, :, 2]
+    assert z.min() > 6.0 - 0.05 and z.max() < 15.0 + 0.05  # z^r in [6, 15] m, tracked (Fig 7.4.2)
+    assert m["reference_tracking_rmse_m"]["z"] < 1.0
+    assert 0 < m["circularity_min"] <= m["circularity_mean"] <= 1
+
+
+def test_plant_is_the_double_integrator(shipped):
+    r = shipped.result
+    dt, p, v, u = r.ts_s, r.positions, r.velocities, r.inputs
+    np.testing.assert_allclose(p[1:], p[:-1] + v[:-1] * dt + 0.5 * dt * dt * u, atol=ZOH_TOL_M)
+    np.testing.assert_allclose(v[1:], v[:-1] + u * dt, atol=ZOH_TOL_M)
+
+
+def test_trace_round_trips(shipped, tmp_path):
+    shipped.result.save(tmp_path / "trace.npz")
+    back = GridResult.read(tmp_path / "trace.npz")
+    np.testing.assert_array_equal(back.positions, shipped.result.positions)
+    assert back.mission_start == shipped.result.mission_start
+    assert isinstance(back.mission_start, int) and back.mission_complete is True
+
+
+@settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10_000))
+def test_random_start_rendezvous_keeps_the_safety_distance(seed):
+    sc = load_scenario(
+        GRID,
+        [f"seed={seed}", "grid.start=random", "simulation.max_time_s=20", "output.plots=false"],
+    )
+    out = simulate(sc)
+    r, rv = out.result, out.metrics["rendezvous"]
+    assert rv["converged"] and rv["time_s"] > 0 and rv["total_distance_m"] > 0
+    assert min_pairwise_distance(r)[: r.mission_start + 1].min() >= 2 * r.r_safe_m
+    assert rv["min_distance_m"] >= out.metrics["safety_distance_m"]
+    assert np.abs(r.velocities).max() < r.m_mps
+    # it ends in the grid: within the tolerance of the cells around the path's start
+    assert out.metrics["coverage_gap_time_s"] == 0
+
+
+def test_any_admissible_grid_runs():
+    cells = "[[0,0],[0,1],[0,-1],[1,0],[-1,0],[1,1],[0,2]]"
+    out = simulate(load_scenario(GRID, [f"grid.cells={cells}", "simulation.max_time_s=30"]))
+    assert out.metrics["n_agents"] == 7 and out.metrics["coverage_gap_time_s"] == 0
+
+
+def test_grid_beats_ch4_on_the_same_ground(mascot, tmp_path):
+    """Figs. 7.4.5 and 7.4.6 over the thesis' 200 s: larger area, higher mean circularity."""
+    out = tmp_path / "cmp"
+    proc = mascot(
+        "compare",
+        COMPARISON,
+        "--out",
+        out,
+        "--set",
+        "simulation.max_time_s=200",
+        "--quiet",
+        cwd=tmp_path,
+        timeout=600,
+    )
+    assert proc.returncode == 0, proc.stderr
+    table = json.loads((out / "comparison.json").read_text())
+    grid, nmpc = table["grid (ch. 7)"], table["NMPC (ch. 4)"]
+    assert grid["covered_area_m2"] > nmpc["covered_area_m2"]
+    assert grid["circularity_mean"] > nmpc["circularity_mean"]
+    for name in ("coverage_comparison.png", "circularity_comparison.png", "report.md"):
+        assert (out / name).is_file()
+    assert (out / "grid_ch_7" / "metrics.json").is_file()
+    assert (out / "nmpc_ch_4" / "trace.npz").is_file()
+
+
+def test_comparison_refuses_different_ground(tmp_path):
+    text = COMPARISON.read_text().replace(
+        '"path.speed_mps=0.3",', '"path.speed_mps=0.3", "bandwidth.cell_m=10",'
+    )
+    (tmp_path / "c.toml").write_text(text.replace('scenario = "', f'scenario = "{EXPERIMENTS}/'))
+    with pytest.raises(ConfigError, match="same: bandwidth differs"):
+        load_comparison(tmp_path / "c.toml")
+
+
+@pytest.mark.parametrize(
+    ("sets", "words"),
+    [
+        (
+            ["grid.cells=[[0,0],[1,1]]"],
+            ["grid.cells", "(1, 1)", "missing (0, 1), (1, 0)", "rule 2"],
+        ),
+        (["grid.cells=[[0,0],[0,1],[0,1]]"], ["grid.cells", "listed twice"]),
+        (["grid.cells=[[0,0],[-1,0],[-1,1]]"], ["grid.cells", "missing (0, 1)", "rule 5"]),
+        (["grid.kp=0"], ["grid.kp", "greater than 0"]),
+        (["grid.kd=-1"], ["grid.kd", "greater than 0"]),
+        (["grid.m_mps=0"], ["grid.m_mps", "greater than 0"]),
+        (["grid.gamma_m=-0.5"], ["grid.gamma_m", "greater than or equal to 0"]),
+        (["path.speed_mps=1.2"], ["path.speed_mps", "grid.m_mps"]),
+        (["grid.start=random", "grid.start_min_separation_m=3"], ["start_min_separation_m"]),
+        (["grid.start=random", "grid.start_box_m=5"], ["grid.start_box_m"]),
+        (["grid.corner_rule=wild"], ["grid.corner_rule"]),
+    ],
+)
+def test_bad_grid_input(mascot, tmp_path, sets, words):
+    args = ["run", GRID, "--out", tmp_path / "run", "--quiet"]
+    for item in sets:
+        args += ["--set", item]
+    proc = mascot(*args, cwd=tmp_path)
+    assert "Traceback" not in proc.stderr, proc.stderr
+    assert proc.returncode == 2, proc.stderr
+    line = proc.stderr.strip()
+    assert "\n" not in line and line.startswith("error:"), line
+    for word in words:
+        assert word in line, (word, line)
+    assert not (tmp_path / "run").exists() and not list(tmp_path.glob(".run.*"))
+
+
+def test_validate_names_the_missing_neighbour(mascot, tmp_path):
+    proc = mascot("validate", GRID, "--set", "grid.cells=[[0,0],[0,-1],[1,-1]]", cwd=tmp_path)
+    assert proc.returncode == 2 and "missing (1, 0)" in proc.stderr and "rule 3" in proc.stderr
