@@ -23,7 +23,13 @@ from mascot.errors import ConfigError
 from mascot.scenarios.comparison_schema import ComparisonFile
 from mascot.scenarios.loading import _format_error, load_scenario
 
-__all__ = ["HEADLINE_KEYS", "Comparison", "load_comparison", "run_comparison"]
+__all__ = [
+    "HEADLINE_KEYS",
+    "Comparison",
+    "comparison_figures",
+    "load_comparison",
+    "run_comparison",
+]
 
 # The numbers compared, all present in both strategies' metrics.json.
 HEADLINE_KEYS = (
@@ -91,6 +97,20 @@ def _shape_series(result, sample_s: float):
     return result.time[idx] - result.time[k0], result.positions[idx]
 
 
+def comparison_figures(results: dict[str, object], out_dir: Path, *, sample_s: float) -> None:
+    """Figs. 7.4.5 and 7.4.6 from the runs' results (label -> SwarmResult or GridResult)."""
+    from mascot.metrics.coverage import swept_area
+    from mascot.metrics.formation import circularity
+    from mascot.plots.comparison import save_comparison_plots
+
+    covered, cps = {}, {}
+    for label, result in results.items():
+        t, pos = _shape_series(result, sample_s)
+        covered[label] = swept_area(pos, aperture_deg=result.aperture_deg)
+        cps[label] = (t, circularity(pos, aperture_deg=result.aperture_deg))
+    save_comparison_plots(covered, cps, next(iter(results.values())).path_xy, out_dir)
+
+
 def run_comparison(
     comparison: Comparison,
     out_dir: str | Path,
@@ -103,27 +123,20 @@ def run_comparison(
     {label: {headline key: value}} (also written as comparison.json).
     """
     from mascot.apps.pipeline import run_scenario
-    from mascot.metrics.coverage import swept_area
-    from mascot.metrics.formation import circularity
-    from mascot.plots.comparison import save_comparison_plots
 
     out_dir = Path(out_dir)
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
     tmp.chmod(0o755)
     try:
-        table, covered, cps = {}, {}, {}
+        table, results = {}, {}
         for label, sc in comparison.scenarios:
             output = run_scenario(sc, tmp / _slug(label), progress=progress and progress(label))
             table[label] = {key: output.metrics.get(key) for key in HEADLINE_KEYS}
-            t, pos = _shape_series(output.result, comparison.spec.sample_s)
-            aperture = output.result.aperture_deg
-            covered[label] = swept_area(pos, aperture_deg=aperture)
-            cps[label] = (t, circularity(pos, aperture_deg=aperture))
-        path_xy = output.result.path_xy
+            results[label] = output.result
         (tmp / "comparison.json").write_text(json.dumps(table, indent=2) + "\n")
         (tmp / "report.md").write_text(_report(comparison, table))
-        save_comparison_plots(covered, cps, path_xy, tmp)
+        comparison_figures(results, tmp, sample_s=comparison.spec.sample_s)
         if out_dir.exists():
             shutil.rmtree(out_dir)
         tmp.rename(out_dir)

@@ -22,7 +22,7 @@ from mascot.scenarios.loading import scenario_to_toml
 from mascot.scenarios.microgrid_schema import MicrogridScenario
 from mascot.scenarios.schema import SwarmPathScenario
 
-__all__ = ["RUNNERS", "RunOutput", "Runner", "run_scenario", "simulate"]
+__all__ = ["RUNNERS", "RunOutput", "Runner", "read_run", "run_scenario", "simulate"]
 
 ProgressCallback = Callable[[float, float], None]
 
@@ -44,6 +44,7 @@ class Runner:
     simulate: Callable[[BaseModel, ProgressCallback | None], tuple[object, dict]]
     plot: Callable[[BaseModel, object, Path], None]  # PNG plots of (scenario, result) into a folder
     horizon: Callable[[BaseModel], float]  # simulated seconds, for the progress bar
+    read: Callable[[Path], object]  # the result container from a run folder's trace.npz
     animate: Callable[[object, Path], None] | None = None  # an animation, if the kind has one
 
 
@@ -147,6 +148,7 @@ RUNNERS: dict[type[BaseModel], Runner] = {
         _swarm_simulate,
         _swarm_plot,
         lambda sc: sc.simulation.max_time_s,
+        read=lambda path: _result_class("results", "SwarmResult").read(path),
         animate=_swarm_animate,
     ),
     SwarmGridScenario: Runner(
@@ -154,16 +156,37 @@ RUNNERS: dict[type[BaseModel], Runner] = {
         _grid_simulate,
         _grid_plot,
         lambda sc: sc.simulation.max_time_s,
+        read=lambda path: _result_class("grid_results", "GridResult").read(path),
         animate=_grid_animate,
     ),
     MicrogridScenario: Runner(
-        _microgrid_check, _microgrid_simulate, _microgrid_plot, lambda sc: sc.simulation.duration_s
+        _microgrid_check,
+        _microgrid_simulate,
+        _microgrid_plot,
+        lambda sc: sc.simulation.duration_s,
+        read=lambda path: _result_class("microgrid_results", "MicrogridResult").read(path),
     ),
 }
 
 
+def _result_class(module: str, name: str):
+    """A result container class, imported only when a trace is read."""
+    import importlib
+
+    return getattr(importlib.import_module(f"mascot.simulation.{module}"), name)
+
+
 def runner_for(scenario: BaseModel) -> Runner:
     return RUNNERS[type(scenario)]
+
+
+def read_run(folder: str | Path) -> tuple[BaseModel, object]:
+    """(scenario, result) of a run folder written by `run_scenario`."""
+    from mascot.scenarios.loading import load_scenario
+
+    folder = Path(folder)
+    scenario = load_scenario(folder / "scenario.resolved.toml")
+    return scenario, runner_for(scenario).read(folder / "trace.npz")
 
 
 def simulate(scenario: BaseModel, progress: ProgressCallback | None = None) -> RunOutput:

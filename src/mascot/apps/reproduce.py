@@ -128,9 +128,10 @@ def ch4_runs(*, quick: bool = False) -> list[Run]:
     return runs
 
 
-def _stat(values: list[float]) -> str:
+def _stat(values: list[float], digits: int = 2) -> str:
     a = np.asarray(values, dtype=float)
-    return f"{a.mean():.2f}" if len(a) == 1 else f"{a.mean():.2f} ± {a.std(ddof=1):.2f}"
+    mean = f"{a.mean():.{digits}f}"
+    return mean if len(a) == 1 else f"{mean} ± {a.std(ddof=1):.{digits}f}"
 
 
 def _row(label: str, ours: list[list[float]], thesis: tuple[float, ...], *extra: str) -> str:
@@ -381,3 +382,10 @@ REPRODUCTIONS: dict[str, Reproduction] = {
         runs=ch4_backend_runs, report=ch4_backend_report, description="rti vs exact closed loops"
     ),
 }
+
+# The ch. 7 study lives in its own module (it needs Run from this one).
+from mascot.apps.reproduce_ch7 import ch7_report, ch7_runs  # noqa: E402
+
+REPRODUCTIONS["ch7"] = Reproduction(
+    runs=ch7_runs, report=ch7_report, description="grid formation, rendezvous, vs ch. 4"
+)
