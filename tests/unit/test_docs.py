@@ -6,6 +6,8 @@ from pathlib import Path
 import pytest
 from pydantic import BaseModel
 
+from mascot.apps.compare import is_comparison, load_comparison
+from mascot.scenarios.comparison_schema import ComparedRun, ComparisonFile
 from mascot.scenarios.loading import load_scenario
 from mascot.scenarios.registry import SCENARIO_MODELS, named_scenarios
 
@@ -23,7 +25,7 @@ def _keys(model: type[BaseModel], prefix: str = ""):
             yield f"{prefix}{name}"
 
 
-@pytest.mark.parametrize("model", list(SCENARIO_MODELS.values()))
+@pytest.mark.parametrize("model", [*SCENARIO_MODELS.values(), ComparisonFile, ComparedRun])
 def test_every_key_is_documented(model):
     missing = sorted({k for k in _keys(model) if f"`{k}`" not in DOC})
     assert not missing
@@ -31,5 +33,5 @@ def test_every_key_is_documented(model):
 
 @pytest.mark.parametrize("path", list(named_scenarios().values()), ids=lambda p: p.stem)
 def test_shipped_scenarios_load(path):
-    sc = load_scenario(path)
+    sc = load_comparison(path).spec if is_comparison(path) else load_scenario(path)
     assert sc.name == path.stem

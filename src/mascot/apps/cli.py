@@ -138,16 +138,24 @@ def validate(
     scenario: Annotated[Path, typer.Argument(help="Scenario TOML file.")],
     overrides: SetOption = None,
 ) -> None:
-    """Check a scenario file (and overrides) without running it."""
+    """Check a scenario or comparison file (and overrides) without running it."""
+    from mascot.apps.compare import is_comparison, load_comparison
     from mascot.apps.pipeline import runner_for
     from mascot.scenarios.loading import load_scenario
 
     try:
-        sc = load_scenario(scenario, overrides)
-        runner_for(sc).check(sc)
+        if is_comparison(scenario):
+            spec = load_comparison(scenario, overrides)
+            scenarios = [sc for _, sc in spec.scenarios]
+            what = spec.spec.description
+        else:
+            scenarios = [load_scenario(scenario, overrides)]
+            what = scenarios[0].description or scenarios[0].kind
+        for sc in scenarios:
+            runner_for(sc).check(sc)
     except ConfigError as err:
         raise _fail(str(err)) from None
-    out.print(f"{escape(str(scenario))}: valid ({escape(sc.description or sc.kind)})")
+    out.print(f"{escape(str(scenario))}: valid ({escape(what)})")
 
 
 @app.command(name="list")

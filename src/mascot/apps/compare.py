@@ -27,6 +27,7 @@ __all__ = [
     "HEADLINE_KEYS",
     "Comparison",
     "comparison_figures",
+    "is_comparison",
     "load_comparison",
     "run_comparison",
 ]
@@ -47,6 +48,14 @@ HEADLINE_KEYS = (
 class Comparison:
     spec: ComparisonFile
     scenarios: list[tuple[str, BaseModel]]  # (label, resolved scenario)
+
+
+def is_comparison(path: str | Path) -> bool:
+    """Whether a readable TOML file declares `kind = "comparison"` (False if unreadable)."""
+    try:
+        return tomllib.loads(Path(path).read_text(encoding="utf-8")).get("kind") == "comparison"
+    except (OSError, tomllib.TOMLDecodeError):
+        return False
 
 
 def load_comparison(path: str | Path, overrides: list[str] | None = None) -> Comparison:

@@ -32,6 +32,8 @@ EXPERIMENTS_DIR = Path(__file__).resolve().parents[3] / "experiments"
 def scenario_model(data: dict[str, Any]) -> type[BaseModel]:
     kinds = sorted({k for k, _ in SCENARIO_MODELS})
     kind = data.get("kind", "swarm")
+    if kind == "comparison":
+        raise ConfigError("kind: 'comparison' files are run with `mascot compare`")
     if kind not in kinds:
         raise ConfigError(f"kind: {kind!r} is not a scenario kind; allowed: {', '.join(kinds)}")
     strategies = sorted(s for k, s in SCENARIO_MODELS if k == kind and s is not None)
