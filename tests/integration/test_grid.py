@@ -135,20 +135,33 @@ def test_comparison_refuses_different_ground(tmp_path):
         (["grid.corner_rule=wild"], ["grid.corner_rule"]),
     ],
 )
-def test_bad_grid_input(mascot, tmp_path, sets, words):
-    args = ["run", GRID, "--out", tmp_path / "run", "--quiet"]
-    for item in sets:
-        args += ["--set", item]
-    proc = mascot(*args, cwd=tmp_path)
-    assert "Traceback" not in proc.stderr, proc.stderr
-    assert proc.returncode == 2, proc.stderr
-    line = proc.stderr.strip()
-    assert "\n" not in line and line.startswith("error:"), line
-    for word in words:
-        assert word in line, (word, line)
-    assert not (tmp_path / "run").exists() and not list(tmp_path.glob(".run.*"))
+def test_bad_grid_input(run_bad_input, tmp_path, sets, words):
+    run_bad_input(GRID, sets, words, tmp_path)
 
 
 def test_validate_names_the_missing_neighbour(mascot, tmp_path):
     proc = mascot("validate", GRID, "--set", "grid.cells=[[0,0],[0,-1],[1,-1]]", cwd=tmp_path)
     assert proc.returncode == 2 and "missing (1, 0)" in proc.stderr and "rule 3" in proc.stderr
+
+
+def test_run_folder_has_the_figures(mascot, tmp_path):
+    out = tmp_path / "run"
+    proc = mascot(
+        "run", GRID, "--out", out, "--quiet", "--set", 'grid.start="random"',
+        "--set", "simulation.max_time_s=20", cwd=tmp_path,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    for name in (
+        "coverage_trajectories.png",  # Fig. 7.4.1
+        "altitude_tracking.png",  # 7.4.2
+        "control_inputs.png",  # 7.4.3
+        "leader_velocity.png",  # 7.4.4
+        "circularity.png",
+        "rendezvous.png",
+        "metrics.json",
+        "trace.npz",
+        "scenario.resolved.toml",
+    ):
+        assert (out / name).is_file(), name
+    again = load_scenario(out / "scenario.resolved.toml")
+    assert again.grid.start == "random" and again.simulation.max_time_s == 20

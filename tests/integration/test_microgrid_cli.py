@@ -42,19 +42,8 @@ BAD = [
 
 
 @pytest.mark.parametrize(("scenario", "sets", "words"), BAD)
-def test_bad_microgrid_input(mascot, tmp_path, scenario, sets, words):
-    args = ["run", scenario, "--out", tmp_path / "run", "--quiet"]
-    for item in sets:
-        args += ["--set", item]
-    proc = mascot(*args, cwd=tmp_path)
-    assert "Traceback" not in proc.stderr, proc.stderr
-    assert proc.returncode == 2, proc.stderr
-    line = proc.stderr.strip()
-    assert "\n" not in line and line.startswith("error:"), line
-    for word in words:
-        assert word in line, (word, line)
-    assert not (tmp_path / "run").exists()
-    assert not list(tmp_path.glob(".run.*"))
+def test_bad_microgrid_input(run_bad_input, tmp_path, scenario, sets, words):
+    run_bad_input(scenario, sets, words, tmp_path)
 
 
 @pytest.mark.parametrize(

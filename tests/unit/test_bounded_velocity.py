@@ -66,6 +66,7 @@ def test_theorem_bounded_velocity_and_convergence(kp, kd, m, x0, v_frac, xr):
 
 @settings(max_examples=20, deadline=None)
 @given(st.floats(0.05, 0.6), st.floats(1.0, 9.0), st.floats(1.0, 9.0))
+@example(0.5625, 1.0, 5.0)  # slow loop: a fixed horizon was too short (found by hypothesis)
 def test_a_moving_reference_is_trailed_by_the_predicted_lag(frac, kp, kd):
     """pursuit_lag: a ramp reference at speed v < M is tracked at speed v, trailing by
     (K_d / K_p) tan^2(pi v / 2M) / v once the transient has died out."""
@@ -78,7 +79,18 @@ def test_a_moving_reference_is_trailed_by_the_predicted_lag(frac, kp, kd):
     def f(t, y):
         return [y[1], bounded_velocity_control(y[0], y[1], v * t, kp=kp, kd=kd, m=m)]
 
-    t_end = 400.0  # > 30 time constants of the slowest loop in the sampled range
+    # 40 time constants of the error dynamics linearised at the steady state (e = -lag, v)
+    h = 1e-6
+    du_de = (
+        bounded_velocity_control(-lag + h, v, 0.0, kp=kp, kd=kd, m=m)
+        - bounded_velocity_control(-lag - h, v, 0.0, kp=kp, kd=kd, m=m)
+    ) / (2 * h)
+    du_dv = (
+        bounded_velocity_control(-lag, v + h, 0.0, kp=kp, kd=kd, m=m)
+        - bounded_velocity_control(-lag, v - h, 0.0, kp=kp, kd=kd, m=m)
+    ) / (2 * h)
+    slowest = np.abs(np.linalg.eigvals([[0.0, 1.0], [du_de, du_dv]]).real).min()
+    t_end = 40.0 / slowest
     sol = solve_ivp(f, (0, t_end), [0.0, 0.0], method="DOP853", rtol=1e-10, atol=1e-12)
     x, vel = sol.y[:, -1]
     assert vel == pytest.approx(v, rel=1e-4)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import shutil
 import sys
 import warnings
 from collections.abc import Iterator
@@ -180,9 +181,15 @@ def reproduce(
     ] = None,
     quick: Annotated[bool, typer.Option("--quick", help="Fewer seeds (1 instead of 5).")] = False,
     jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, help="Parallel processes.")] = 2,
+    fresh: Annotated[
+        bool, typer.Option("--fresh", help="Rerun every run (stored runs are otherwise reused).")
+    ] = False,
     quiet: QuietOption = False,
 ) -> None:
-    """Reproduce a chapter's tables and figures beside the thesis' numbers (report.md)."""
+    """Reproduce a chapter's tables and figures beside the thesis' numbers (report.md).
+
+    A run whose metrics are stored for the same resolved scenario is reused; after changing
+    the code, use --fresh."""
     from mascot.apps.reproduce import REPRODUCTIONS
 
     if chapter not in REPRODUCTIONS:
@@ -191,6 +198,8 @@ def reproduce(
         )
     target = out_dir or Path("out") / f"reproduce_{chapter}"
     plan = REPRODUCTIONS[chapter]
+    if fresh:
+        shutil.rmtree(target / "runs", ignore_errors=True)
     try:
         runs = plan.runs(quick=quick)
         with progress_bar(f"reproduce {chapter}", len(runs), quiet=quiet) as update:

@@ -21,7 +21,7 @@ from pydantic import BaseModel, ValidationError
 
 from mascot.errors import ConfigError
 from mascot.scenarios.comparison_schema import ComparisonFile
-from mascot.scenarios.loading import _format_error, load_scenario
+from mascot.scenarios.loading import _format_error, load_scenario, read_toml
 
 __all__ = [
     "HEADLINE_KEYS",
@@ -61,12 +61,7 @@ def is_comparison(path: str | Path) -> bool:
 def load_comparison(path: str | Path, overrides: list[str] | None = None) -> Comparison:
     """Read a comparison file and its scenarios; check the `same` sections agree."""
     path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"comparison file {str(path)!r}: not found")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as err:
-        raise ConfigError(f"comparison file {str(path)!r}: invalid TOML ({err})") from None
+    data = read_toml(path, "comparison file")
     if data.get("kind") != "comparison":
         raise ConfigError(f"kind: {str(path)!r} is not a comparison file; run it with mascot run")
     try:

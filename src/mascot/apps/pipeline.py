@@ -106,12 +106,6 @@ def _grid_plot(sc: SwarmGridScenario, result, folder: Path) -> None:
     save_grid_plots(result, folder, sample_s=sc.metrics.sample_s)
 
 
-def _grid_animate(result, folder: Path) -> None:
-    from mascot.plots.animation import save_mission_gif
-
-    save_mission_gif(result, folder / "mission.gif")
-
-
 def _microgrid_check(sc: MicrogridScenario) -> None:
     from mascot.scenarios.build_microgrid import check_microgrid
 
@@ -157,7 +151,7 @@ RUNNERS: dict[type[BaseModel], Runner] = {
         _grid_plot,
         lambda sc: sc.simulation.max_time_s,
         read=lambda path: _result_class("grid_results", "GridResult").read(path),
-        animate=_grid_animate,
+        animate=_swarm_animate,  # the same top view
     ),
     MicrogridScenario: Runner(
         _microgrid_check,

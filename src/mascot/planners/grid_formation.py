@@ -176,7 +176,7 @@ def grid_references(
     if corner_rule == "thesis" or gamma == 0:
         w = (depth > 0).astype(float)
     else:
-        w = np.clip(depth / gamma, 0.0, 1.0)
+        w = np.clip(depth, 0.0, gamma) / gamma  # clip first: no overflow for a tiny gamma
     ax, bx, ay, by = hx + dh, vx - dv, hy - dh, vy + dv
     cx = w * np.maximum(ax, bx) + (1 - w) * np.minimum(ax, bx)
     cy = w * np.maximum(ay, by) + (1 - w) * np.minimum(ay, by)

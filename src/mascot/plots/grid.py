@@ -27,6 +27,7 @@ __all__ = [
     "plot_control_inputs",
     "plot_grid_coverage",
     "plot_leader_velocity",
+    "plot_rendezvous",
     "save_grid_plots",
 ]
 
@@ -164,6 +165,36 @@ def plot_leader_velocity(result: GridResult) -> Figure:
     return fig
 
 
+def plot_rendezvous(result: GridResult) -> Figure:
+    """Rendezvous into the grid: paths from the random starts to the cells, and the smallest
+    distance between two agents over time against the safety distance."""
+    from mascot.metrics.coverage import min_pairwise_distance
+
+    k0 = result.mission_start
+    pos = result.positions[: k0 + 1]
+    colors = agent_colors(result.n_agents)
+    fig = Figure(figsize=(11.0, 4.8), layout="constrained")
+    ax, ax_d = fig.subplots(1, 2, width_ratios=(1.2, 1.0))
+    for a in range(result.n_agents):
+        ax.plot(*pos[:, a, :2].T, color=colors[a], lw=1.2)
+        ax.plot(*pos[0, a, :2], "o", color=colors[a], markeredgecolor="k")
+        d = result.half_sides[k0, a]
+        x, y = pos[-1, a, :2]
+        ax.add_patch(Rectangle((x - d, y - d), 2 * d, 2 * d, fill=False, edgecolor=colors[a]))
+        ax.annotate(_cell_label(result, a), (x, y), fontsize=7, ha="center", va="center")
+    ax.set(
+        aspect="equal", xlabel="x [m]", ylabel="y [m]", title="From random starts (o) to the grid"
+    )
+    ax.grid(alpha=0.3)
+    d_min = min_pairwise_distance(result)[: k0 + 1]
+    ax_d.plot(result.time[: k0 + 1], d_min, color="k", lw=1.0, label="closest pair")
+    ax_d.axhline(2 * result.r_safe_m, color="tab:red", ls="--", label="safety distance 2 r_safe")
+    ax_d.set(xlabel="t [s]", ylabel="distance [m]", ylim=(0, None), title="Smallest distance")
+    ax_d.grid(alpha=0.3)
+    ax_d.legend(fontsize=8)
+    return fig
+
+
 def plot_circularity(
     series: dict[str, tuple[np.ndarray, np.ndarray]], colors: tuple[str, ...] = TAB10
 ) -> Figure:
@@ -185,13 +216,13 @@ def save_grid_plots(result: GridResult, out_dir: str | Path, *, sample_s: float)
     covered = swept_area(result.positions[idx], aperture_deg=result.aperture_deg)
     t = result.time[idx] - result.time[k0]
     cp = circularity(result.positions[idx], aperture_deg=result.aperture_deg)
-    return save_figures(
-        {
-            "coverage_trajectories.png": lambda: plot_grid_coverage(result, covered),
-            "altitude_tracking.png": lambda: plot_altitude_tracking(result),
-            "control_inputs.png": lambda: plot_control_inputs(result),
-            "leader_velocity.png": lambda: plot_leader_velocity(result),
-            "circularity.png": lambda: plot_circularity({"grid formation": (t, cp)}),
-        },
-        out_dir,
-    )
+    figures = {
+        "coverage_trajectories.png": lambda: plot_grid_coverage(result, covered),
+        "altitude_tracking.png": lambda: plot_altitude_tracking(result),
+        "control_inputs.png": lambda: plot_control_inputs(result),
+        "leader_velocity.png": lambda: plot_leader_velocity(result),
+        "circularity.png": lambda: plot_circularity({"grid formation": (t, cp)}),
+    }
+    if k0 > 0:
+        figures["rendezvous.png"] = lambda: plot_rendezvous(result)
+    return save_figures(figures, out_dir)

@@ -101,15 +101,20 @@ def parse_scenario(data: dict[str, Any], *, base_dir: Path | None = None) -> Bas
         raise ConfigError(_format_error(err, data)) from None
 
 
+def read_toml(path: Path, what: str = "scenario file") -> dict[str, Any]:
+    """The table of a TOML file; ConfigError if it is missing or not valid TOML."""
+    if not path.is_file():
+        raise ConfigError(f"{what} {str(path)!r}: not found")
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as err:
+        raise ConfigError(f"{what} {str(path)!r}: invalid TOML ({err})") from None
+
+
 def load_scenario(path: str | Path, overrides: list[str] | None = None) -> BaseModel:
     """Read, override and validate a TOML scenario file."""
     path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"scenario file {str(path)!r}: not found")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as err:
-        raise ConfigError(f"scenario file {str(path)!r}: invalid TOML ({err})") from None
+    data = read_toml(path)
     return parse_scenario(apply_overrides(data, overrides or []), base_dir=path.parent)
 
 

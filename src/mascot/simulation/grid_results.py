@@ -12,13 +12,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mascot.simulation.results import NpzTrace
+from mascot.simulation.results import SwarmTrace
 
 __all__ = ["GridResult"]
 
 
 @dataclass(frozen=True)
-class GridResult(NpzTrace):
+class GridResult(SwarmTrace):
     """Everything a grid mission produced, SI units.
 
     Attributes
@@ -65,15 +65,6 @@ class GridResult(NpzTrace):
     mission_start: int
     rendezvous_converged: bool
     mission_complete: bool
-
-    @property
-    def n_agents(self) -> int:
-        return self.positions.shape[1]
-
-    @property
-    def half_sides(self) -> np.ndarray:
-        """(T+1, N) m, half side d = tan(phi/2) z of each square footprint, Eq. (7.2)."""
-        return self.positions[:, :, 2] * np.tan(np.deg2rad(self.aperture_deg) / 2.0)
 
     def mission(self, every: int = 1) -> slice:
         """Slice of the state samples of the mission proper, every `every`-th sample."""

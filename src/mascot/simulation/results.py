@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["NpzTrace", "SwarmResult"]
+__all__ = ["NpzTrace", "SwarmResult", "SwarmTrace"]
 
 _SCALARS = {"float": float, "bool": bool, "int": int}
 
@@ -33,8 +33,25 @@ class NpzTrace:
         return cls(**values)
 
 
+class SwarmTrace(NpzTrace):
+    """What every swarm result (a frozen dataclass) has: `positions` (T+1, N, 3) m and the
+    camera `aperture_deg`, and what follows from them."""
+
+    positions: np.ndarray
+    aperture_deg: float
+
+    @property
+    def n_agents(self) -> int:
+        return self.positions.shape[1]
+
+    @property
+    def half_sides(self) -> np.ndarray:
+        """(T+1, N) m, half side of each square footprint, Eqs. (4.8)/(7.2): z tan(phi/2)."""
+        return self.positions[:, :, 2] * np.tan(np.deg2rad(self.aperture_deg) / 2.0)
+
+
 @dataclass(frozen=True)
-class SwarmResult(NpzTrace):
+class SwarmResult(SwarmTrace):
     """Everything a swarm mission produced, as arrays with SI units.
 
     Attributes
@@ -73,12 +90,3 @@ class SwarmResult(NpzTrace):
     aperture_deg: float
     r_safe_m: float
     mission_complete: bool
-
-    @property
-    def n_agents(self) -> int:
-        return self.positions.shape[1]
-
-    @property
-    def half_sides(self) -> np.ndarray:
-        """(T+1, N) m, half side R_i of each square footprint, Eq. (4.8): R = z tan(phi/2)."""
-        return self.positions[:, :, 2] * np.tan(np.deg2rad(self.aperture_deg) / 2.0)
