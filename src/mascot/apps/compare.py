@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import json
 import re
-import shutil
-import tempfile
 import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -91,25 +89,15 @@ def _slug(label: str) -> str:
     return re.sub(r"[^a-z0-9]+", "_", label.lower()).strip("_")
 
 
-def _shape_series(result, sample_s: float):
-    """(times s, positions) of a run's mission at about `sample_s` (ch. 4 traces: every sample)."""
-    from mascot.metrics.grid import sample_indices
-
-    k0 = getattr(result, "mission_start", 0)
-    every = int(round(sample_s / result.ts_s))
-    idx = k0 + sample_indices(len(result.time) - k0, every)
-    return result.time[idx] - result.time[k0], result.positions[idx]
-
-
 def comparison_figures(results: dict[str, object], out_dir: Path, *, sample_s: float) -> None:
     """Figs. 7.4.5 and 7.4.6 from the runs' results (label -> SwarmResult or GridResult)."""
     from mascot.metrics.coverage import swept_area
-    from mascot.metrics.formation import circularity
+    from mascot.metrics.formation import circularity, mission_samples
     from mascot.plots.comparison import save_comparison_plots
 
     covered, cps = {}, {}
     for label, result in results.items():
-        t, pos = _shape_series(result, sample_s)
+        t, pos = mission_samples(result, sample_s)
         covered[label] = swept_area(pos, aperture_deg=result.aperture_deg)
         cps[label] = (t, circularity(pos, aperture_deg=result.aperture_deg))
     save_comparison_plots(covered, cps, next(iter(results.values())).path_xy, out_dir)
@@ -126,13 +114,9 @@ def run_comparison(
     `progress(label)` may return a progress callback for that run. Returns
     {label: {headline key: value}} (also written as comparison.json).
     """
-    from mascot.apps.pipeline import run_scenario
+    from mascot.apps.pipeline import run_scenario, staged_folder
 
-    out_dir = Path(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
-    tmp.chmod(0o755)
-    try:
+    with staged_folder(Path(out_dir)) as tmp:
         table, results = {}, {}
         for label, sc in comparison.scenarios:
             output = run_scenario(sc, tmp / _slug(label), progress=progress and progress(label))
@@ -141,12 +125,6 @@ def run_comparison(
         (tmp / "comparison.json").write_text(json.dumps(table, indent=2) + "\n")
         (tmp / "report.md").write_text(_report(comparison, table))
         comparison_figures(results, tmp, sample_s=comparison.spec.sample_s)
-        if out_dir.exists():
-            shutil.rmtree(out_dir)
-        tmp.rename(out_dir)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return table
 
 

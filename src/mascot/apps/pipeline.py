@@ -10,7 +10,8 @@ import json
 import os
 import shutil
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -21,8 +22,19 @@ from mascot.scenarios.grid_schema import SwarmGridScenario
 from mascot.scenarios.loading import scenario_to_toml
 from mascot.scenarios.microgrid_schema import MicrogridScenario
 from mascot.scenarios.schema import SwarmPathScenario
+from mascot.simulation.grid_results import GridResult
+from mascot.simulation.microgrid_results import MicrogridResult
+from mascot.simulation.results import SwarmResult
 
-__all__ = ["RUNNERS", "RunOutput", "Runner", "read_run", "run_scenario", "simulate"]
+__all__ = [
+    "RUNNERS",
+    "RunOutput",
+    "Runner",
+    "read_run",
+    "run_scenario",
+    "simulate",
+    "staged_folder",
+]
 
 ProgressCallback = Callable[[float, float], None]
 
@@ -142,7 +154,7 @@ RUNNERS: dict[type[BaseModel], Runner] = {
         _swarm_simulate,
         _swarm_plot,
         lambda sc: sc.simulation.max_time_s,
-        read=lambda path: _result_class("results", "SwarmResult").read(path),
+        read=SwarmResult.read,
         animate=_swarm_animate,
     ),
     SwarmGridScenario: Runner(
@@ -150,7 +162,7 @@ RUNNERS: dict[type[BaseModel], Runner] = {
         _grid_simulate,
         _grid_plot,
         lambda sc: sc.simulation.max_time_s,
-        read=lambda path: _result_class("grid_results", "GridResult").read(path),
+        read=GridResult.read,
         animate=_swarm_animate,  # the same top view
     ),
     MicrogridScenario: Runner(
@@ -158,16 +170,9 @@ RUNNERS: dict[type[BaseModel], Runner] = {
         _microgrid_simulate,
         _microgrid_plot,
         lambda sc: sc.simulation.duration_s,
-        read=lambda path: _result_class("microgrid_results", "MicrogridResult").read(path),
+        read=MicrogridResult.read,
     ),
 }
-
-
-def _result_class(module: str, name: str):
-    """A result container class, imported only when a trace is read."""
-    import importlib
-
-    return getattr(importlib.import_module(f"mascot.simulation.{module}"), name)
 
 
 def runner_for(scenario: BaseModel) -> Runner:
@@ -189,6 +194,25 @@ def simulate(scenario: BaseModel, progress: ProgressCallback | None = None) -> R
     return RunOutput(result, {"scenario": scenario.name, "seed": scenario.seed, **metrics})
 
 
+@contextmanager
+def staged_folder(out_dir: Path) -> Iterator[Path]:
+    """A hidden sibling of `out_dir` to write into, renamed to `out_dir` (replacing it) when
+    the block ends normally and deleted when it raises: nothing is ever half-written."""
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
+    umask = os.umask(0)
+    os.umask(umask)
+    tmp.chmod(0o777 & ~umask)  # mkdtemp makes it private; the result folder should not be
+    try:
+        yield tmp
+        if out_dir.exists():
+            shutil.rmtree(out_dir)
+        os.replace(tmp, out_dir)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
 def run_scenario(
     scenario: BaseModel,
     out_dir: str | Path,
@@ -205,12 +229,7 @@ def run_scenario(
     if want_gif and runner.animate is None:
         raise ConfigError(f"--animate: {scenario.kind} scenarios have no animation")
     output = simulate(scenario, progress)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
-    umask = os.umask(0)
-    os.umask(umask)
-    tmp.chmod(0o777 & ~umask)  # mkdtemp makes it private; the result folder should not be
-    try:
+    with staged_folder(out_dir) as tmp:
         (tmp / "metrics.json").write_text(
             json.dumps(output.metrics, indent=2, allow_nan=False) + "\n"
         )
@@ -220,11 +239,5 @@ def run_scenario(
             runner.plot(scenario, output.result, tmp)
         if want_gif:
             runner.animate(output.result, tmp)
-        if out_dir.exists():
-            shutil.rmtree(out_dir)
-        os.replace(tmp, out_dir)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     output.out_dir = out_dir
     return output

@@ -3,10 +3,11 @@ comparison with ch. 4 (Figs. 7.4.1-7.4.6), over bandwidth seeds."""
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 
 from mascot.apps.reproduce import Run, _stat
+from mascot.scenarios.comparison_schema import ComparisonFile
+from mascot.scenarios.loading import read_toml
 from mascot.scenarios.registry import EXPERIMENTS_DIR
 
 __all__ = ["ch7_report", "ch7_runs"]
@@ -18,8 +19,8 @@ COMPARISON = EXPERIMENTS_DIR / "ch7_vs_ch4_n9.toml"
 
 def _comparison_runs() -> list[tuple[str, str, tuple[str, ...]]]:
     """(label, scenario stem, overrides) of each run of the shipped comparison file."""
-    spec = tomllib.loads(COMPARISON.read_text(encoding="utf-8"))
-    return [(r["label"], Path(r["scenario"]).stem, tuple(r.get("set", []))) for r in spec["runs"]]
+    spec = ComparisonFile.model_validate(read_toml(COMPARISON, "comparison file"))
+    return [(r.label, Path(r.scenario).stem, tuple(r.set)) for r in spec.runs]
 
 
 def ch7_runs(*, quick: bool = False) -> list[Run]:

@@ -12,7 +12,7 @@ from scipy import ndimage
 
 from mascot.models.camera import footprint_polygons, half_side
 
-__all__ = ["circularity", "coverage_gaps"]
+__all__ = ["circularity", "coverage_gaps", "mission_samples", "sample_indices"]
 
 _CHUNK = 2048  # samples per block of the gap test, bounds its memory to a few tens of MB
 # Connectivity inside one time slice only: the 3D labelling must not join consecutive samples.
@@ -80,3 +80,20 @@ def circularity(positions: np.ndarray, *, aperture_deg: float) -> np.ndarray:
     far = np.zeros(len(p))
     np.maximum.at(far, owner, np.linalg.norm(coords - p[owner, 0, :2], axis=1))
     return nearest / far
+
+
+def sample_indices(n_samples: int, every: int) -> np.ndarray:
+    """0, every, 2 every, ... and always the last sample."""
+    idx = np.arange(0, n_samples, max(every, 1))
+    return idx if idx[-1] == n_samples - 1 else np.append(idx, n_samples - 1)
+
+
+def mission_samples(result, sample_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """(mission time s, positions (T, N, 3) m) of a swarm result about every `sample_s`.
+
+    The mission starts at `result.mission_start` (after a grid rendezvous; 0 for ch. 4), and
+    the last sample is always included.
+    """
+    k0 = getattr(result, "mission_start", 0)
+    idx = k0 + sample_indices(len(result.time) - k0, int(round(sample_s / result.ts_s)))
+    return result.time[idx] - result.time[k0], result.positions[idx]

@@ -11,17 +11,11 @@ import numpy as np
 import shapely
 
 from mascot.metrics.coverage import min_pairwise_distance, rising_edges, swept_area
-from mascot.metrics.formation import circularity, coverage_gaps
+from mascot.metrics.formation import circularity, coverage_gaps, mission_samples
 from mascot.simulation.grid_mission import pursuit_lag
 from mascot.simulation.grid_results import GridResult
 
-__all__ = ["grid_metrics", "sample_indices"]
-
-
-def sample_indices(n_samples: int, every: int) -> np.ndarray:
-    """0, every, 2 every, ... and always the last sample."""
-    idx = np.arange(0, n_samples, max(every, 1))
-    return idx if idx[-1] == n_samples - 1 else np.append(idx, n_samples - 1)
+__all__ = ["grid_metrics"]
 
 
 def grid_metrics(
@@ -30,7 +24,7 @@ def grid_metrics(
     """Metrics of a ch. 7 mission; rendezvous samples are excluded except where named."""
     k0, ts, aperture = result.mission_start, result.ts_s, result.aperture_deg
     pos = result.positions[k0:]
-    sampled = pos[sample_indices(len(pos), int(round(sample_s / ts)))]
+    _, sampled = mission_samples(result, sample_s)
     covered = swept_area(sampled, aperture_deg=aperture)
     xmin, ymin, xmax, ymax = result.area_bounds
     target = shapely.box(xmin, ymin, xmax, ymax)

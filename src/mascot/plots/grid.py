@@ -14,8 +14,7 @@ from matplotlib.patches import Rectangle
 from shapely.geometry.base import BaseGeometry
 
 from mascot.metrics.coverage import swept_area
-from mascot.metrics.formation import circularity
-from mascot.metrics.grid import sample_indices
+from mascot.metrics.formation import circularity, mission_samples
 from mascot.plots.files import TAB10, save_figures
 from mascot.plots.swarm import LEADER_COLOR, _draw_covered_2d, _planar_limits, agent_colors
 from mascot.simulation.grid_results import GridResult
@@ -211,11 +210,9 @@ def plot_circularity(
 
 def save_grid_plots(result: GridResult, out_dir: str | Path, *, sample_s: float) -> list[Path]:
     """Write the ch. 7 figures of one run as PNGs into `out_dir`."""
-    k0 = result.mission_start
-    idx = k0 + sample_indices(len(result.time) - k0, int(round(sample_s / result.ts_s)))
-    covered = swept_area(result.positions[idx], aperture_deg=result.aperture_deg)
-    t = result.time[idx] - result.time[k0]
-    cp = circularity(result.positions[idx], aperture_deg=result.aperture_deg)
+    t, sampled = mission_samples(result, sample_s)
+    covered = swept_area(sampled, aperture_deg=result.aperture_deg)
+    cp = circularity(sampled, aperture_deg=result.aperture_deg)
     figures = {
         "coverage_trajectories.png": lambda: plot_grid_coverage(result, covered),
         "altitude_tracking.png": lambda: plot_altitude_tracking(result),
@@ -223,6 +220,6 @@ def save_grid_plots(result: GridResult, out_dir: str | Path, *, sample_s: float)
         "leader_velocity.png": lambda: plot_leader_velocity(result),
         "circularity.png": lambda: plot_circularity({"grid formation": (t, cp)}),
     }
-    if k0 > 0:
+    if result.mission_start > 0:
         figures["rendezvous.png"] = lambda: plot_rendezvous(result)
     return save_figures(figures, out_dir)

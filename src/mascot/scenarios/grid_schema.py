@@ -101,12 +101,8 @@ class SwarmGridScenario(ScenarioBase):
 
     @model_validator(mode="after")
     def _consistent(self) -> SwarmGridScenario:
-        g, alt = self.grid, self.altitude
-        if not alt.z_min_m <= g.initial_altitude_m <= alt.z_max_m:
-            raise ValueError(
-                f"grid.initial_altitude_m: must lie in [altitude.z_min_m, altitude.z_max_m]"
-                f" = [{alt.z_min_m}, {alt.z_max_m}], got {g.initial_altitude_m}"
-            )
+        g = self.grid
+        self.altitude.check_start(g.initial_altitude_m, "grid.initial_altitude_m")
         if self.path_speed_mps >= g.m_mps:
             raise ValueError(
                 f"path.speed_mps: must be < grid.m_mps ({g.m_mps}): the leader cannot keep up "

@@ -71,6 +71,14 @@ class AltitudeConfig(_Strict):
     z_min_m: Positive = 4.0
     z_max_m: Positive = 10.0
 
+    def check_start(self, z0: float, key: str) -> None:
+        """A start altitude z0 (m) must lie in the bounds; ValueError naming `key` otherwise."""
+        if not self.z_min_m <= z0 <= self.z_max_m:
+            raise ValueError(
+                f"{key}: must lie in [altitude.z_min_m, altitude.z_max_m]"
+                f" = [{self.z_min_m}, {self.z_max_m}], got {z0}"
+            )
+
     @model_validator(mode="after")
     def _order(self) -> AltitudeConfig:
         if self.z_min_m >= self.z_max_m:
@@ -250,10 +258,5 @@ class SwarmPathScenario(ScenarioBase):
 
     @model_validator(mode="after")
     def _altitude_start(self) -> SwarmPathScenario:
-        z0, alt = self.swarm.initial_altitude_m, self.altitude
-        if not alt.z_min_m <= z0 <= alt.z_max_m:
-            raise ValueError(
-                f"swarm.initial_altitude_m: must lie in [altitude.z_min_m, altitude.z_max_m]"
-                f" = [{alt.z_min_m}, {alt.z_max_m}], got {z0}"
-            )
+        self.altitude.check_start(self.swarm.initial_altitude_m, "swarm.initial_altitude_m")
         return self
