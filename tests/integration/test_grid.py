@@ -107,6 +107,15 @@ def test_grid_beats_ch4_on_the_same_ground(mascot, tmp_path):
     assert (out / "nmpc_ch_4" / "trace.npz").is_file()
 
 
+def test_comparison_overrides_go_to_the_runs_that_have_the_key():
+    cmp = load_comparison(COMPARISON, ["grid.gamma_m=1.5", "nmpc.r_overlap=0.3", "seed=7"])
+    (_, grid), (_, nmpc) = cmp.scenarios
+    assert grid.grid.gamma_m == 1.5 and nmpc.nmpc.r_overlap == 0.3
+    assert grid.seed == nmpc.seed == 7
+    with pytest.raises(ConfigError, match="--set nosuch.key=1: no run"):
+        load_comparison(COMPARISON, ["nosuch.key=1"])
+
+
 def test_comparison_refuses_different_ground(tmp_path):
     text = COMPARISON.read_text().replace(
         '"path.speed_mps=0.3",', '"path.speed_mps=0.3", "bandwidth.cell_m=10",'

@@ -20,6 +20,7 @@ from pydantic import BaseModel, ValidationError
 from mascot.errors import ConfigError
 from mascot.scenarios.comparison_schema import ComparisonFile
 from mascot.scenarios.loading import _format_error, load_scenario, read_toml
+from mascot.scenarios.registry import scenario_model
 
 __all__ = [
     "HEADLINE_KEYS",
@@ -66,13 +67,22 @@ def load_comparison(path: str | Path, overrides: list[str] | None = None) -> Com
         spec = ComparisonFile.model_validate(data)
     except ValidationError as err:
         raise ConfigError(_format_error(err, data)) from None
-    scenarios = []
+    scenarios, used = [], set()
     for k, run in enumerate(spec.runs):
         try:
-            sc = load_scenario(path.parent / run.scenario, [*run.set, *(overrides or [])])
+            file = path.parent / run.scenario
+            sections = scenario_model(read_toml(file)).model_fields
+            # A command-line key goes to every run whose strategy has its section (grid.* to
+            # grid runs, nmpc.* to NMPC runs, path.* to all), so one --set tunes one strategy.
+            mine = [o for o in overrides or [] if o.split("=", 1)[0].split(".")[0] in sections]
+            used.update(mine)
+            sc = load_scenario(file, [*run.set, *mine])
         except ConfigError as err:
             raise ConfigError(f"runs[{k}] ({run.label}): {err}") from None
         scenarios.append((run.label, sc))
+    for item in overrides or []:
+        if item not in used:
+            raise ConfigError(f"--set {item}: no run of the comparison has this key")
     first_label, first = scenarios[0]
     for label, sc in scenarios[1:]:
         for key in spec.same:
