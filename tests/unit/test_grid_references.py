@@ -38,8 +38,11 @@ def settle(layout, d, gamma, rule="blend"):
     return xy
 
 
-@given(grids, st.floats(1.0, 20.0), st.floats(0.0, 4.0))
-def test_the_equal_size_grid_is_a_fixed_point(cells, d, gamma):
+@given(grids, st.floats(1.0, 20.0), st.floats(0.0, 0.99))
+def test_the_equal_size_grid_is_a_fixed_point(cells, d, overlap):
+    # gamma < 2 d, as the schema requires (grid.gamma_m below a footprint's side): with
+    # gamma >= 2 d neighbours would sit on or past each other.
+    gamma = overlap * 2 * d
     layout = GridLayout.from_cells(cells)
     xy = formation_offsets(layout, half_side=d, gamma=gamma)
     ref = grid_references(layout, xy, np.full(layout.n_agents, d), np.zeros(2), gamma=gamma)

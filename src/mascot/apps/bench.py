@@ -1,24 +1,21 @@
-"""`mascot bench`: run the benchmark scripts in benchmarks/ and collect their rows.
+"""`mascot bench`: run the benchmark modules of `mascot.benchmarks` and collect their rows.
 
-Each script defines `benchmarks(quick: bool) -> list[BenchRow]`. Every row is a ratio of a
+Each module `bench_*.py` defines `benchmarks(quick: bool) -> list[BenchRow]`. They ship with
+the package, so `mascot bench` works from any install, not only from a checkout. Every row is a ratio of a
 measurement against a baseline measured in the same run (a real-time budget, another backend),
 so the numbers compare across machines better than absolute times.
 """
 
 from __future__ import annotations
 
-import importlib.util
+import importlib
 import os
+import pkgutil
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
-from pathlib import Path
 
-from mascot.errors import ConfigError
-
-__all__ = ["BENCHMARKS_DIR", "BenchRow", "one_core", "run_benchmarks"]
-
-BENCHMARKS_DIR = Path(__file__).resolve().parents[3] / "benchmarks"
+__all__ = ["BenchRow", "benchmark_modules", "one_core", "run_benchmarks"]
 
 
 @dataclass(frozen=True)
@@ -45,18 +42,21 @@ def one_core() -> Iterator[None]:
         os.sched_setaffinity(0, before)
 
 
-def run_benchmarks(
-    *, quick: bool = False, console=None, directory: Path = BENCHMARKS_DIR
-) -> list[BenchRow]:
-    scripts = sorted(directory.glob("bench_*.py"))
-    if not scripts:
-        raise ConfigError(f"benchmarks: no bench_*.py in {directory} (run from a mascot checkout)")
+def benchmark_modules() -> list[str]:
+    """Names of the benchmark modules shipped in `mascot.benchmarks`, sorted."""
+    import mascot.benchmarks
+
+    return sorted(
+        f"mascot.benchmarks.{m.name}"
+        for m in pkgutil.iter_modules(mascot.benchmarks.__path__)
+        if m.name.startswith("bench_")
+    )
+
+
+def run_benchmarks(*, quick: bool = False, console=None) -> list[BenchRow]:
     rows: list[BenchRow] = []
-    for script in scripts:
+    for name in benchmark_modules():
         if console is not None:
-            console.print(f"running {script.name} ...")
-        spec = importlib.util.spec_from_file_location(script.stem, script)
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-        rows += module.benchmarks(quick=quick)
+            console.print(f"running {name.rsplit('.', 1)[1]} ...")
+        rows += importlib.import_module(name).benchmarks(quick=quick)
     return rows

@@ -15,11 +15,11 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from pydantic import BaseModel, ValidationError
+from pydantic import BaseModel
 
 from mascot.errors import ConfigError
 from mascot.scenarios.comparison_schema import ComparisonFile
-from mascot.scenarios.loading import _format_error, load_scenario, read_toml
+from mascot.scenarios.loading import load_scenario, read_toml, validate
 from mascot.scenarios.registry import scenario_model
 
 __all__ = [
@@ -63,10 +63,7 @@ def load_comparison(path: str | Path, overrides: list[str] | None = None) -> Com
     data = read_toml(path, "comparison file")
     if data.get("kind") != "comparison":
         raise ConfigError(f"kind: {str(path)!r} is not a comparison file; run it with mascot run")
-    try:
-        spec = ComparisonFile.model_validate(data)
-    except ValidationError as err:
-        raise ConfigError(_format_error(err, data)) from None
+    spec = validate(ComparisonFile, data)
     scenarios, used = [], set()
     for k, run in enumerate(spec.runs):
         try:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from mascot.apps.reproduce import Run, _stat
 from mascot.scenarios.comparison_schema import ComparisonFile
-from mascot.scenarios.loading import read_toml
+from mascot.scenarios.loading import read_toml, validate
 from mascot.scenarios.registry import EXPERIMENTS_DIR
 
 __all__ = ["ch7_report", "ch7_runs"]
@@ -19,7 +19,7 @@ COMPARISON = EXPERIMENTS_DIR / "ch7_vs_ch4_n9.toml"
 
 def _comparison_runs() -> list[tuple[str, str, tuple[str, ...]]]:
     """(label, scenario stem, overrides) of each run of the shipped comparison file."""
-    spec = ComparisonFile.model_validate(read_toml(COMPARISON, "comparison file"))
+    spec = validate(ComparisonFile, read_toml(COMPARISON, "comparison file"))
     return [(r.label, Path(r.scenario).stem, tuple(r.set)) for r in spec.runs]
 
 

@@ -5,6 +5,7 @@ Every failure is a `ConfigError` with one line that names the key and what is al
 
 from __future__ import annotations
 
+import json
 import re
 import tomllib
 from pathlib import Path
@@ -16,7 +17,15 @@ from pydantic import BaseModel, ValidationError
 from mascot.errors import ConfigError
 from mascot.scenarios.registry import scenario_model
 
-__all__ = ["apply_overrides", "load_scenario", "parse_scenario", "scenario_to_toml"]
+__all__ = [
+    "apply_overrides",
+    "format_errors",
+    "load_scenario",
+    "parse_scenario",
+    "read_toml",
+    "scenario_to_toml",
+    "validate",
+]
 
 
 def _parse_value(text: str) -> Any:
@@ -67,26 +76,45 @@ def _key_path(loc: tuple, data: Any) -> str:
     return ".".join(parts)
 
 
-def _format_error(err: ValidationError, data: dict[str, Any]) -> str:
-    first = err.errors()[0]
-    loc = _key_path(first["loc"], data)
-    msg = first["msg"].removeprefix("Value error, ")
-    value = first.get("input")
-    shown = "" if isinstance(value, dict) or first["type"] == "missing" else f" (got {value!r})"
-    if first["type"] == "extra_forbidden":
+def _one_error(error: dict, data: dict[str, Any]) -> str:
+    loc = _key_path(error["loc"], data)
+    msg = error["msg"].removeprefix("Value error, ")
+    value = error.get("input")
+    shown = "" if isinstance(value, dict) or error["type"] == "missing" else f" (got {value!r})"
+    if error["type"] == "extra_forbidden":
         msg = "unknown key (check the spelling; docs/scenarios.md lists every key)"
-    elif first["type"] == "union_tag_invalid":
-        ctx = first.get("ctx", {})
+    elif error["type"] == "union_tag_invalid":
+        ctx = error.get("ctx", {})
         loc = f"{loc}.{ctx.get('discriminator', 'kind').strip(chr(39))}"
         msg, shown = f"must be one of {ctx.get('expected_tags')}", f" (got {ctx.get('tag')!r})"
-    elif first["type"] == "value_error" and (field := re.match(r"^([\w.]+): (.*)$", msg)):
-        # Cross-field checks name their field first: "nc: must be <= np (5), got 7".
+    elif error["type"] in ("int_type", "float_type") and isinstance(value, bool):
+        msg = f"{msg}; true/false is not a number"
+    elif error["type"] == "value_error" and (field := re.match(r"^([\w.\[\]]+): (.*)$", msg)):
+        # Cross-field checks name their key first: "nc: must be <= np (5), got 7" or, from a
+        # section's validator, the full key "grid.gamma_m: ...".
         name, msg = field.groups()
         loc = name if "." in name else ".".join(p for p in (loc, name) if p)
         shown = ""
-    more = len(err.errors()) - 1
-    tail = f" [+{more} more error{'s' if more > 1 else ''}]" if more else ""
-    return f"{loc or 'scenario'}: {msg}{shown}{tail}"
+    return f"{loc or 'scenario'}: {msg}{shown}"
+
+
+def format_errors(err: ValidationError, data: dict[str, Any]) -> str:
+    """Every validation error of `err` on one line, each naming its dotted key."""
+    return "; ".join(dict.fromkeys(_one_error(e, data) for e in err.errors()))
+
+
+def validate(model: type[BaseModel], data: dict[str, Any], *, base_dir: Path | None = None):
+    """Validate TOML data into `model` with strict types, or raise a one-line ConfigError.
+
+    Strict means a boolean is not a number, 5.0 is not a count and "yes" is not a boolean;
+    the data goes through JSON so TOML arrays fill tuple fields. Non-finite numbers are
+    rejected by the models themselves (`allow_inf_nan=False`).
+    """
+    try:
+        text = json.dumps(data, default=str)  # TOML dates become strings (and are then refused)
+        return model.model_validate_json(text, strict=True, context={"base_dir": base_dir})
+    except ValidationError as err:
+        raise ConfigError(format_errors(err, data)) from None
 
 
 def parse_scenario(data: dict[str, Any], *, base_dir: Path | None = None) -> BaseModel:
@@ -94,21 +122,28 @@ def parse_scenario(data: dict[str, Any], *, base_dir: Path | None = None) -> Bas
 
     `base_dir` is the folder relative data-file paths in the scenario are resolved against.
     """
-    model = scenario_model(data)
-    try:
-        return model.model_validate(data, context={"base_dir": base_dir})
-    except ValidationError as err:
-        raise ConfigError(_format_error(err, data)) from None
+    return validate(scenario_model(data), data, base_dir=base_dir)
 
 
 def read_toml(path: Path, what: str = "scenario file") -> dict[str, Any]:
-    """The table of a TOML file; ConfigError if it is missing or not valid TOML."""
-    if not path.is_file():
-        raise ConfigError(f"{what} {str(path)!r}: not found")
+    """The table of a TOML file; ConfigError if it cannot be read as UTF-8 TOML."""
+    name = str(path)
+    if path.is_dir():
+        raise ConfigError(f"{what} {name!r}: is a directory, not a TOML file")
+    if not path.exists():
+        raise ConfigError(f"{what} {name!r}: not found")
     try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise ConfigError(
+            f"{what} {name!r}: not UTF-8 text (byte {err.start}); a scenario is a TOML file"
+        ) from None
+    except OSError as err:
+        raise ConfigError(f"{what} {name!r}: cannot be read ({err.strerror})") from None
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
-        raise ConfigError(f"{what} {str(path)!r}: invalid TOML ({err})") from None
+        raise ConfigError(f"{what} {name!r}: invalid TOML ({err})") from None
 
 
 def load_scenario(path: str | Path, overrides: list[str] | None = None) -> BaseModel:

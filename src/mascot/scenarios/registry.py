@@ -6,6 +6,7 @@ scenario models here.
 
 from __future__ import annotations
 
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -16,7 +17,13 @@ from mascot.scenarios.grid_schema import SwarmGridScenario
 from mascot.scenarios.microgrid_schema import MicrogridScenario
 from mascot.scenarios.schema import SwarmPathScenario
 
-__all__ = ["EXPERIMENTS_DIR", "SCENARIO_MODELS", "named_scenarios", "scenario_model"]
+__all__ = [
+    "DEFAULT_STRATEGY",
+    "EXPERIMENTS_DIR",
+    "SCENARIO_MODELS",
+    "named_scenarios",
+    "scenario_model",
+]
 
 # (kind, strategy) -> model; strategy None for kinds that have a single one.
 SCENARIO_MODELS: dict[tuple[str, str | None], type[BaseModel]] = {
@@ -24,22 +31,31 @@ SCENARIO_MODELS: dict[tuple[str, str | None], type[BaseModel]] = {
     ("swarm", "grid"): SwarmGridScenario,
     ("microgrid", None): MicrogridScenario,
 }
+# The strategy a file of a kind with several strategies gets when it names none.
+DEFAULT_STRATEGY: dict[str, str] = {"swarm": "predefined_path"}
 
-# experiments/ at the repository root (the package is installed editable from it).
-EXPERIMENTS_DIR = Path(__file__).resolve().parents[3] / "experiments"
+# The shipped scenario files are package data (`experiments/` at the repository root links here),
+# so they are found the same way from an editable and from a normal install.
+EXPERIMENTS_DIR = Path(str(resources.files("mascot") / "experiments"))
 
 
 def scenario_model(data: dict[str, Any]) -> type[BaseModel]:
+    """The model a scenario's `kind` (required) and `strategy` (DEFAULT_STRATEGY) select."""
     kinds = sorted({k for k, _ in SCENARIO_MODELS})
-    kind = data.get("kind", "swarm")
+    if "kind" not in data:
+        raise ConfigError(
+            f"kind: missing; a scenario file states what it describes, one of "
+            f"{', '.join(repr(k) for k in kinds)} (or 'comparison' for `mascot compare`)"
+        )
+    kind = data["kind"]
     if kind == "comparison":
         raise ConfigError("kind: 'comparison' files are run with `mascot compare`")
-    if kind not in kinds:
+    if not isinstance(kind, str) or kind not in kinds:
         raise ConfigError(f"kind: {kind!r} is not a scenario kind; allowed: {', '.join(kinds)}")
     strategies = sorted(s for k, s in SCENARIO_MODELS if k == kind and s is not None)
     if not strategies:
         return SCENARIO_MODELS[(kind, None)]
-    strategy = data.get("strategy", strategies[0])
+    strategy = data.get("strategy", DEFAULT_STRATEGY[kind])
     if (kind, strategy) not in SCENARIO_MODELS:
         raise ConfigError(
             f"strategy: {strategy!r} is not a {kind} strategy; allowed: {', '.join(strategies)}"

@@ -1,0 +1,1 @@
+"""Performance targets measured by `mascot bench`: one module per chapter, `bench_*.py`."""
