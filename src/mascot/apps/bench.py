@@ -1,9 +1,9 @@
 """`mascot bench`: run the benchmark modules of `mascot.benchmarks` and collect their rows.
 
 Each module `bench_*.py` defines `benchmarks(quick: bool) -> list[BenchRow]`. They ship with
-the package, so `mascot bench` works from any install, not only from a checkout. Every row is a ratio of a
-measurement against a baseline measured in the same run (a real-time budget, another backend),
-so the numbers compare across machines better than absolute times.
+the package, so `mascot bench` works from any install, not only from a checkout. Every row is
+a ratio of a measurement against a baseline measured in the same run (a real-time budget,
+another backend), so the numbers compare across machines better than absolute times.
 """
 
 from __future__ import annotations
