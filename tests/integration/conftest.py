@@ -85,3 +85,20 @@ def run_bad_input(mascot: RunMascot) -> Callable[..., str]:
         return line
 
     return check
+
+
+@pytest.fixture(scope="session")
+def run_study() -> Callable[..., tuple[dict, dict[str, dict]]]:
+    """`run_study(name, out, quick=...)` runs `mascot reproduce <name>` into `out` and returns
+    its summary and every run's metrics (by run label)."""
+    import json
+
+    from mascot.apps.reproduce import reproduce_study
+    from mascot.apps.studies import load_study
+
+    def run(name: str, out: Path, *, quick: bool) -> tuple[dict, dict[str, dict]]:
+        reproduce_study(name, load_study(name).runs(quick=quick), out, jobs=2)
+        runs = {p.stem: json.loads(p.read_text()) for p in (out / "runs").glob("*.json")}
+        return json.loads((out / "summary.json").read_text()), runs
+
+    return run

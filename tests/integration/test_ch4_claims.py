@@ -1,48 +1,46 @@
-"""The thesis' ch. 4 claims, on the full study of `mascot reproduce ch4` (slow: ~3 min)."""
-
-import json
+"""The thesis' ch. 4 claims, on the full study of `mascot reproduce ch4` (slow: ~8 min)."""
 
 import numpy as np
 import pytest
 
-from mascot.apps.reproduce import PATHS, REPRODUCTIONS
+from mascot.apps.reproduce_ch4 import PATHS
 
 pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")
-def study(tmp_path_factory):
-    out = tmp_path_factory.mktemp("reproduce_ch4")
-    plan = REPRODUCTIONS["ch4"]
-    runs = plan.runs(quick=False)
-    plan.execute(runs, out, jobs=2)
-    metrics = {p.stem: json.loads(p.read_text()) for p in (out / "runs").glob("*.json")}
-    return json.loads((out / "summary.json").read_text()), metrics
+def study(run_study, tmp_path_factory):
+    return run_study("ch4", tmp_path_factory.mktemp("reproduce_ch4"), quick=False)
 
 
 def test_table_4_2_area_grows_with_n_by_roughly_30_percent(study):
+    """Each N's area over N = 3's on the same bandwidth field: more agents cover more."""
     summary, _ = study
     for path in PATHS:
-        n3, n5, n6 = summary["table_4_2_normalised_area"][path]
-        assert n3 == 1.0 and n3 < n5 < n6
+        n5, n6 = (summary["table_4_2_normalised_area"][path][k]["mean"] for k in ("n5", "n6"))
+        assert 1.0 < n5 < n6, path
         assert 1.15 <= n6 <= 1.50, (path, n6)  # thesis: +28 % to +37 %
 
 
 def test_table_4_3_efficiency_of_order_0_8_to_0_95(study):
     summary, _ = study
-    etas = np.array([summary["table_4_3_efficiency_eta"][p] for p in PATHS])
+    etas = np.array(
+        [[summary["table_4_3_efficiency_eta"][p][f"n{n}"]["mean"] for n in (3, 5, 6)]
+         for p in PATHS]
+    )  # fmt: skip
     assert np.all((etas >= 0.75) & (etas <= 1.0))
     # More agents, harder to move together: eta(N=6) < eta(N=3) on every path.
     assert np.all(etas[:, 2] < etas[:, 0])
 
 
 def test_efficiency_decreases_with_leader_speed(study):
+    """Sec. 4.6 (0.90 > 0.86 > 0.82): over 10 paired seeds, eta at 0.70 m/s is higher than at
+    0.95 m/s with the 95 % interval of the difference above zero."""
     summary, _ = study
-    eta = [summary["speed_study_efficiency_eta"][k] for k in ("0.70", "0.80", "0.95")]
-    # thesis: 0.90 > 0.86 > 0.82. Ours falls from 0.70 m/s to both faster limits; between 0.80
-    # and 0.95 m/s the means differ by less than the spread over the 5 bandwidth draws (about
-    # +-0.17, docs/results.md), so their order is not a claim a 5-seed study can check.
-    assert eta[0] > eta[1] and eta[0] > eta[2]
+    eta = [summary["speed_study_efficiency_eta"][v]["mean"] for v in ("0.70", "0.80", "0.95")]
+    assert eta[0] > eta[1] > eta[2]
+    low, _ = summary["speed_study_paired_difference"]["0.70-0.95"]["ci95"]
+    assert low > 0
 
 
 def test_every_agent_tracks_its_altitude_after_the_transient(study):
@@ -61,9 +59,11 @@ def test_every_agent_tracks_its_altitude_after_the_transient(study):
     assert np.median(after) < np.median(with_transient)
 
 
-def test_no_collision_and_no_failure_in_any_shipped_scenario(study):
+def test_safety_distance_holds_in_every_run_with_the_filter(study):
+    """(4.5) with zero tolerance in all runs with the filter; no failure; every mission ends."""
     _, metrics = study
     for label, m in metrics.items():
-        assert m["min_distance_m"] >= m["safety_distance_m"] - 0.10, label  # 5 % of R_safe
         assert m["solver_failures"] == 0, label
         assert m["mission_complete"], label
+        if "nofilter" not in label:
+            assert m["min_distance_m"] >= m["safety_distance_m"], label

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -67,113 +68,8 @@ def _one_error_line(proc: subprocess.CompletedProcess[str]) -> str:
     return line
 
 
-# --------------------------------------------------------------------------- bad input
-
-BROKEN_TOML = 'name = "unterminated\n[simulation\nts_s = 0.1\n'
-UNKNOWN_KIND = 'kind = "drone_show"\nname = "x"\n'
-
-# (scenario, --set items, substrings the error line must contain). `scenario` is "default"
-# (experiments/ch4_sine_n5.toml), "missing" (a file that does not exist) or a
-# (file name, content) pair written to tmp_path.
-BAD_INPUT = [
-    pytest.param("default", ["nmpc.npp=3"], ["nmpc.npp", "unknown key"], id="unknown-key"),
-    pytest.param(
-        "default",
-        ["nmpc.weights.leader_tracking.w_q=1"],
-        ["nmpc.weights.leader_tracking.w_q"],
-        id="unknown-nested-key",
-    ),
-    pytest.param("default", ['swarm.n_agents="six"'], ["swarm.n_agents", "six"], id="type-quoted"),
-    pytest.param("default", ["swarm.n_agents=six"], ["swarm.n_agents", "six"], id="type-bare-word"),
-    pytest.param("default", ["nmpc.np=0"], ["nmpc.np", "0"], id="np-zero"),
-    pytest.param("default", ["nmpc.nc=7"], ["nmpc.nc", "np (5)", "got 7"], id="nc-above-np"),
-    pytest.param(
-        "default",
-        ["altitude.z_min_m=12"],
-        ["altitude.z_min_m", "z_max_m"],
-        id="z-min-above-z-max",
-    ),
-    pytest.param(
-        "default",
-        ["altitude.z_min_m=10"],
-        ["altitude.z_min_m", "z_max_m"],
-        id="z-min-equals-z-max",
-    ),
-    pytest.param(
-        "default", ["camera.aperture_deg=180"], ["camera.aperture_deg", "180"], id="aperture-180"
-    ),
-    pytest.param("default", ["camera.aperture_deg=0"], ["camera.aperture_deg"], id="aperture-0"),
-    pytest.param("default", ["swarm.n_agents=1"], ["swarm.n_agents", "2"], id="one-agent"),
-    pytest.param("default", ["area.width_m=50"], ["path", "area.width_m"], id="path-leaves-area"),
-    pytest.param("default", ["simulation.ts_s=0"], ["simulation.ts_s"], id="ts-zero"),
-    pytest.param(
-        "default", ["simulation.ts_s=-0.1"], ["simulation.ts_s", "-0.1"], id="ts-negative"
-    ),
-    pytest.param(
-        "default", ['path.kind="zigzag"'], ["path.kind", "zigzag"], id="unknown-path-kind"
-    ),
-    pytest.param("default", ["nmpc"], ["--set", "nmpc", "KEY=VALUE"], id="set-without-equals"),
-    pytest.param("default", ["=3"], ["--set", "KEY=VALUE"], id="set-empty-key"),
-    pytest.param("default", ["nmpc..np=3"], ["--set", "nmpc..np"], id="set-empty-key-part"),
-    pytest.param(
-        "default", ["simulation.ts_s.x=1"], ["simulation.ts_s", "ts_s"], id="set-into-a-value"
-    ),
-    pytest.param(
-        "default", ['nmpc.backend="acados2"'], ["nmpc.backend", "acados2"], id="unknown-backend"
-    ),
-    pytest.param("default", ['kind="grid"'], ["kind", "grid"], id="unknown-kind-set"),
-    pytest.param("default", ['strategy="voronoi"'], ["strategy", "voronoi"], id="unknown-strategy"),
-    pytest.param("default", ["seed=-1"], ["seed"], id="negative-seed"),
-    pytest.param("missing", [], ["missing.toml", "not found"], id="missing-file"),
-    pytest.param(
-        ("broken.toml", BROKEN_TOML), [], ["broken.toml", "invalid TOML"], id="invalid-toml"
-    ),
-    pytest.param(("kind.toml", UNKNOWN_KIND), [], ["kind", "drone_show"], id="unknown-kind-file"),
-]
-
-
-def _scenario_path(spec: str | tuple[str, str], tmp_path: Path) -> Path:
-    if spec == "default":
-        return SCENARIO
-    if spec == "missing":
-        return tmp_path / "missing.toml"
-    name, content = spec
-    path = tmp_path / name
-    path.write_text(content, encoding="utf-8")
-    return path
-
-
-@pytest.mark.parametrize(("scenario", "sets", "needles"), BAD_INPUT)
-def test_run_bad_input_exits_2_with_one_line(mascot, tmp_path, scenario, sets, needles):
-    path = _scenario_path(scenario, tmp_path)
-    before = sorted(p.name for p in tmp_path.iterdir())
-    out = tmp_path / "run"
-    proc = mascot("run", path, "--out", out, "--quiet", *_sets(*sets), cwd=tmp_path)
-    line = _one_error_line(proc)
-    for needle in needles:
-        assert needle in line, f"{needle!r} not named in: {line}"
-    assert not out.exists()
-    after = sorted(p.name for p in tmp_path.iterdir())
-    assert after == before, f"leftovers in {tmp_path}: {set(after) - set(before)}"
-    assert not list(tmp_path.glob(".run.*"))
-
-
-def test_validate_bad_input_exits_2(mascot, tmp_path):
-    proc = mascot("validate", SCENARIO, "--set", "nmpc.np=0", cwd=tmp_path)
-    assert "nmpc.np" in _one_error_line(proc)
-    assert list(tmp_path.iterdir()) == []
-
-
-def test_validate_runs_geometric_checks(mascot, tmp_path):
-    proc = mascot("validate", SCENARIO, "--set", "area.height_m=40", cwd=tmp_path)
-    assert "area.height_m" in _one_error_line(proc)
-
-
-def test_reproduce_unknown_chapter_exits_2(mascot, tmp_path):
-    proc = mascot("reproduce", "ch99", "--out", tmp_path / "rep", "--quiet", cwd=tmp_path)
-    line = _one_error_line(proc)
-    assert "ch99" in line and "chapter" in line
-    assert list(tmp_path.iterdir()) == []
+# --------------------------------------------------------------------------- commands
+# Bad input of every command: tests/integration/test_bad_input.py.
 
 
 def test_shipped_scenarios_exist():
@@ -196,11 +92,65 @@ def test_validate_shipped_subprocess(mascot, tmp_path):
     assert proc.stderr == ""
 
 
-def test_list_names_every_shipped_scenario(mascot, tmp_path):
-    proc = mascot("list", cwd=tmp_path)
+def test_list_names_and_describes_every_shipped_scenario_at_80_columns(mascot, cli_env, tmp_path):
+    proc = subprocess.run(
+        [str(Path(sys.executable).parent / "mascot"), "list"],
+        cwd=tmp_path, env={**cli_env, "COLUMNS": "80"}, capture_output=True, text=True,
+        check=False,
+    )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    assert max(len(line) for line in lines) <= 80
+    text = " ".join(proc.stdout.split())
     for path in SHIPPED:
-        assert path.stem in proc.stdout
+        assert any(path.stem in line for line in lines), path.stem  # never cut
+        assert "kind" not in path.stem
+    # Every description is there, perhaps wrapped over several lines of its cell.
+    words = "".join(c for c in text if c not in "│┃┏┓┗┛━─┡┩└┘╇┼┬┴")
+    assert "Example 3" in words and "Figs." in words
+
+
+def test_a_shipped_name_runs_as_its_file(mascot, tmp_path):
+    proc = mascot("run", "ch4_sine_n5", "--no-plots", "--quiet", *SHORT, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    out = tmp_path / "out" / "ch4_sine_n5"
+    assert proc.stdout.strip() == f"results in {Path('out') / 'ch4_sine_n5'}"
+    assert json.loads((out / "metrics.json").read_text())["scenario"] == "ch4_sine_n5"
+    assert mascot("validate", "ch7_vs_ch4_n9", cwd=tmp_path).returncode == 0
+
+
+def test_help_shows_every_default(mascot, tmp_path):
+    proc = mascot("run", "--help", cwd=tmp_path)
+    assert proc.returncode == 0
+    text = " ".join(proc.stdout.split())
+    assert "out/NAME" in text  # not swallowed as markup
+    help_ = mascot("reproduce", "--help", cwd=tmp_path).stdout
+    assert "default: 2" in " ".join(help_.split())  # --jobs
+    from mascot.apps.studies import STUDIES
+
+    for study in STUDIES:
+        assert study in help_
+
+
+def test_summary_has_units_full_keys_and_dashes(mascot, cli_env, tmp_path):
+    proc = subprocess.run(
+        [str(Path(sys.executable).parent / "mascot"), "run", str(SCENARIO), "--no-plots",
+         "--out", str(tmp_path / "s"), *SHORT],
+        cwd=tmp_path, env={**cli_env, "COLUMNS": "80"}, capture_output=True, text=True,
+        check=False,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    rows = {}
+    for line in proc.stdout.splitlines():
+        cells = [c.strip() for c in line.strip("│ ").split("│")]
+        if len(cells) == 3 and cells[0]:
+            rows[cells[0]] = cells[1:]
+    metrics = json.loads((tmp_path / "s" / "metrics.json").read_text())
+    assert rows["covered_area_m2"] == [f"{metrics['covered_area_m2']:.1f}", "m²"]
+    assert rows["solve_ms_median"][1] == "ms" and rows["mission_time_s"] == ["10.00", "s"]
+    assert rows["altitude_rmse_after_transient_m.overall"] == ["-", "m"]  # null: a 10 s run
+    assert "altitude_rmse_after_transient_m.transient_s" in rows  # the longest key, whole
+    assert proc.stdout.rstrip().endswith(f"results in {tmp_path / 's'}")
 
 
 def test_cliruner_bad_input_matches_subprocess():
@@ -243,7 +193,7 @@ def test_run_succeeds_quietly(plotted_run):
     proc, out = plotted_run
     assert proc.returncode == 0, proc.stderr
     assert "Traceback" not in proc.stderr
-    assert proc.stdout == ""
+    assert proc.stdout == f"results in {out}\n"  # --quiet: only where the results are
     assert out.is_dir()
     assert not list(out.parent.glob(".ok.*")), "staging folder left behind"
 
@@ -319,43 +269,6 @@ def test_run_json_prints_metrics(mascot, tmp_path):
     assert printed["covered_area_m2"] == pytest.approx(written["covered_area_m2"])
     assert not list((tmp_path / "j").glob("*.png"))
     assert sorted(p.name for p in tmp_path.iterdir()) == ["j"]
-
-
-def test_run_replaces_existing_output(mascot, tmp_path):
-    out = tmp_path / "again"
-    out.mkdir()
-    (out / "stale.txt").write_text("old")
-    proc = mascot(
-        "run",
-        SCENARIO,
-        "--out",
-        out,
-        "--quiet",
-        "--no-plots",
-        "--set",
-        "simulation.max_time_s=2",
-        "--set",
-        "swarm.n_agents=2",
-        cwd=tmp_path,
-    )
-    assert proc.returncode == 0, proc.stderr
-    assert sorted(p.name for p in out.iterdir()) == [
-        "metrics.json",
-        "scenario.resolved.toml",
-        "trace.npz",
-    ]
-
-
-def test_failed_run_keeps_existing_output(mascot, tmp_path):
-    out = tmp_path / "run"
-    out.mkdir()
-    (out / "metrics.json").write_text("{}")
-    proc = mascot(
-        "run", SCENARIO, "--out", out, "--quiet", "--set", "area.width_m=50", cwd=tmp_path
-    )
-    _one_error_line(proc)
-    assert (out / "metrics.json").read_text() == "{}"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
 
 
 # --------------------------------------------------------------------------- determinism

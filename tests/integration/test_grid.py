@@ -109,9 +109,11 @@ def test_grid_beats_ch4_on_the_same_ground(mascot, tmp_path):
 
 def test_comparison_overrides_go_to_the_runs_that_have_the_key():
     cmp = load_comparison(COMPARISON, ["grid.gamma_m=1.5", "nmpc.r_overlap=0.3", "seed=7"])
-    (_, grid), (_, nmpc) = cmp.scenarios
-    assert grid.grid.gamma_m == 1.5 and nmpc.nmpc.r_overlap == 0.3
-    assert grid.seed == nmpc.seed == 7
+    (_, grid), (_, thesis_rule), (_, nmpc) = cmp.scenarios
+    assert grid.grid.gamma_m == thesis_rule.grid.gamma_m == 1.5
+    assert thesis_rule.grid.corner_rule == "thesis"  # its own `set`, kept under the --set
+    assert nmpc.nmpc.r_overlap == 0.3
+    assert grid.seed == thesis_rule.seed == nmpc.seed == 7
     with pytest.raises(ConfigError, match="--set nosuch.key=1: no run"):
         load_comparison(COMPARISON, ["nosuch.key=1"])
 

@@ -8,15 +8,13 @@ from numpy.testing import assert_allclose, assert_array_equal
 
 from mascot.apps.pipeline import simulate
 from mascot.metrics.coverage import min_pairwise_distance
+from mascot.scenarios.build import build_path, initial_positions
 from mascot.scenarios.loading import load_scenario
 from mascot.scenarios.registry import EXPERIMENTS_DIR
 from mascot.simulation.results import SwarmResult
 
 SINE = EXPERIMENTS_DIR / "ch4_sine_n5.toml"
-# Collision tolerance: followers plan against neighbours' one-sample-old predictions, so (4.5)
-# can be missed by a few centimetres (worst seen over the 55 runs of `mascot reproduce ch4`:
-# 7 cm); 10 cm is 5 % of the 2 m safety radius.
-COLLISION_TOL_M = 0.10
+SHIPPED_LEADER_SPEEDS = [0.7, 0.8, 0.95]  # m/s: the ch. 4 study's leader limits (Sec. 4.6)
 
 
 def short(n: int, seconds: float, *extra: str):
@@ -25,19 +23,30 @@ def short(n: int, seconds: float, *extra: str):
     )
 
 
-@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def check_bounds(r, *, leader_uxy: float, n: int) -> None:
+    """Input bounds (4.6), rate bound (4.7), altitude bounds (4.4) and the plant (4.1)."""
+    u = r.inputs
+    tol = 1e-6  # QP feasibility tolerance on bounds, m/s
+    assert np.all(np.abs(u[:, 0, :2]) <= leader_uxy + tol)  # (4.6) leader
+    assert np.all(np.abs(u[:, 1:, :2]) <= 1.0 + tol)  # (4.6) followers
+    assert np.all(np.abs(u[:, :, 2]) <= 0.1 + tol)
+    du = np.diff(np.concatenate([np.zeros((1, n, 3)), u]), axis=0)
+    assert np.all(np.abs(du) <= 0.1 + tol)  # (4.7)
+    z = r.positions[:, :, 2]
+    assert np.all((z >= 4.0 - 1e-6) & (z <= 10.0 + 1e-6))  # (4.4)
+    assert_allclose(np.diff(r.positions, axis=0), 0.1 * u, atol=1e-12)  # plant (4.1)
+
+
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
-    n=st.integers(2, 6),
+    n=st.integers(2, 8),
     seed=st.integers(0, 10_000),
     path=st.sampled_from(["ch4_sine_n5", "ch4_road_n5", "ch4_semicircle_n5"]),
-    speed=st.sampled_from([0.6, 0.7, 0.95]),
+    speed=st.sampled_from(SHIPPED_LEADER_SPEEDS),
 )
 def test_invariants_hold_on_random_missions(n, seed, path, speed):
-    """Input bounds (4.6)/(4.7), altitude bounds (4.4), the plant (4.1), no solver failure;
-    and (4.5) for the thesis' nominal leader speeds. With the leader at 0.95 m/s, (4.5) is not
-    guaranteed by the thesis' design (Sec. 4.2: the leader ignores it; followers are 5 % faster,
-    see 0.5 s ahead and need 1 s to reach full speed under (4.7)): hypothesis found a follower
-    parked ahead on the path caught at 3.87 m (N = 3, seed 0, road), docs/thesis-notes.md."""
+    """The bounds, no solver failure, and the safety distance 2 R_safe (4.5) with zero
+    tolerance, at every shipped leader speed (the safety filter's guarantee)."""
     sc = load_scenario(
         EXPERIMENTS_DIR / f"{path}.toml",
         [
@@ -48,19 +57,29 @@ def test_invariants_hold_on_random_missions(n, seed, path, speed):
         ],
     )
     r = simulate(sc).result
-    u = r.inputs
-    tol = 1e-6  # QP feasibility tolerance on bounds, m/s
-    assert np.all(np.abs(u[:, 0, :2]) <= speed + tol)  # (4.6) leader
-    assert np.all(np.abs(u[:, 1:, :2]) <= 1.0 + tol)  # (4.6) followers
-    assert np.all(np.abs(u[:, :, 2]) <= 0.1 + tol)
-    du = np.diff(np.concatenate([np.zeros((1, n, 3)), u]), axis=0)
-    assert np.all(np.abs(du) <= 0.1 + tol)  # (4.7)
-    z = r.positions[:, :, 2]
-    assert np.all((z >= 4.0 - 1e-6) & (z <= 10.0 + 1e-6))  # (4.4)
-    if speed <= 0.7:  # (4.5), 2 R_safe: see the note below for the leader at 0.95 m/s
-        assert min_pairwise_distance(r)[1:].min() >= 4.0 - COLLISION_TOL_M
-    assert_allclose(np.diff(r.positions, axis=0), 0.1 * u, atol=1e-12)  # plant (4.1)
+    check_bounds(r, leader_uxy=speed, n=n)
+    assert min_pairwise_distance(r).min() >= 2 * sc.nmpc.r_safe_m
     assert r.solver_failed.sum() == 0
+
+
+def test_a_follower_ahead_of_a_fast_leader_is_kept_clear_and_the_mission_completes():
+    """N = 3 starts one follower on the path 6 m ahead of the leader. With the leader at
+    0.95 m/s the thesis' design (no filter) runs into it, below 2 R_safe (hypothesis found
+    this case); with the filter the follower is never closer than 4 m and the mission ends."""
+    sets = ["seed=0", "nmpc.leader_uxy_max_mps=0.95"]
+    road = EXPERIMENTS_DIR / "ch4_road_n3.toml"
+    ahead = load_scenario(road, sets)
+    pos0 = initial_positions(build_path(ahead.path), 3, spacing=6.0, z0=6.0)
+    heading = build_path(ahead.path).heading(0.0)
+    assert (pos0[2, :2] - pos0[0, :2]) @ heading == pytest.approx(6.0)  # the follower ahead
+    unfiltered = simulate(
+        load_scenario(road, [*sets, "simulation.max_time_s=40", "safety.filter=false"])
+    )
+    assert unfiltered.metrics["min_distance_m"] < 4.0
+    out = simulate(ahead)
+    assert out.metrics["mission_complete"]
+    assert out.metrics["min_distance_m"] >= 4.0
+    check_bounds(out.result, leader_uxy=0.95, n=3)
 
 
 def test_rti_closed_loop_matches_exact_on_a_short_mission():
@@ -76,15 +95,19 @@ def test_rti_closed_loop_matches_exact_on_a_short_mission():
 
 
 def test_leader_tracks_the_path_and_recovery_freezes_progress():
-    out = simulate(load_scenario(SINE, ["swarm.n_agents=6", "simulation.max_time_s=150"]))
-    r = out.result
-    # Leader path error after the start-up (the reference starts moving at once).
+    """Six agents on the sine path spend time in both states (about 16 % in recovery): the
+    leader's reference advances 0.7 m/s x Ts per sample while tracking and holds still in
+    recovery (J_1,S has no path term, Sec. 4.3)."""
+    sets = ["swarm.n_agents=6", "simulation.max_time_s=150"]
+    r = simulate(load_scenario(SINE, sets)).result
+    assert r.recovery.any() and (~r.recovery).any()  # both states are exercised
+    progress = np.linalg.norm(np.diff(r.path_ref, axis=0), axis=1)
+    assert_allclose(progress[r.recovery], 0.0, atol=1e-12)  # J_1,S: the reference holds
+    moving = progress[~r.recovery]
+    assert_allclose(moving[moving > 0], 0.07, rtol=1e-3)  # 0.7 m/s along the path (chords)
+    # Leader path error after the start-up (the reference starts moving at once): 10 cm.
     err = np.linalg.norm(r.positions[:, 0, :2] - r.path_ref, axis=1)
     assert np.median(err[100:]) <= 0.1
-    progress = np.linalg.norm(np.diff(r.path_ref, axis=0), axis=1)
-    if r.recovery.any():
-        assert_allclose(progress[r.recovery], 0.0, atol=1e-12)  # J_1,S: the reference holds
-    assert np.all(progress[~r.recovery] <= 0.07 + 1e-9)
 
 
 def test_result_round_trips_through_npz(tmp_path):
@@ -107,5 +130,4 @@ def test_mission_completes_without_failures(n):
     m = short(n, 400).metrics
     assert m["mission_complete"]
     assert m["solver_failures"] == 0
-    assert 0.0 < m["efficiency_eta"] <= 1.0
-    assert m["time_in_recovery_s"] == pytest.approx((1 - m["efficiency_eta"]) * m["mission_time_s"])
+    assert m["min_distance_m"] >= m["safety_distance_m"]

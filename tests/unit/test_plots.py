@@ -52,6 +52,7 @@ def synthetic_result(seed: int = 0) -> SwarmResult:
         path_ref=leader_xy,
         solve_ms=rng.uniform(1.0, 5.0, (n_steps, 3)),
         solver_failed=np.zeros((n_steps, 3), dtype=bool),
+        safety_active=np.zeros((n_steps, 3), dtype=bool),
         path_xy=np.column_stack([path_s, 4.0 * np.sin(2 * np.pi * path_s / 20.0)]),
         area_bounds=np.array([-6.0, -10.0, 30.0, 10.0]),
         bandwidth_grid=rng.uniform(500.0, 5000.0, (8, 10)),

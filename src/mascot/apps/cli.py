@@ -1,14 +1,16 @@
 """The `mascot` command line: a thin shell over library calls.
 
 Every subcommand returns an exit code: 0 on success, 2 on bad input (one line on stderr, no
-traceback), 1 when a check it runs fails.
+traceback, nothing written), 1 when a check it runs fails, 130 / 143 when interrupted by
+SIGINT / SIGTERM (one line, `interrupted`, and no staging folder left behind).
 """
 
 from __future__ import annotations
 
 import contextlib
 import json
-import shutil
+import math
+import signal
 import sys
 import warnings
 from collections.abc import Iterator
@@ -22,12 +24,14 @@ from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from mascot.apps.studies import STUDIES
 from mascot.errors import ConfigError
 
 app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # plain help: rich markup would swallow text in brackets
     help="mascot: Multi-Agent Systems COntrol Toolkit (thesis reproductions and studies).",
 )
 console = Console(stderr=True)
@@ -39,12 +43,56 @@ SetOption = Annotated[
         "--set", help="Override a scenario key, e.g. --set swarm.n_agents=6 (repeatable)."
     ),
 ]
-QuietOption = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar or summary.")]
+QuietOption = Annotated[
+    bool, typer.Option("--quiet", "-q", help="No progress bar or summary, only the results path.")
+]
+OverwriteOption = Annotated[
+    bool,
+    typer.Option(
+        "--overwrite",
+        help="Replace the output folder even if it holds files mascot did not write "
+        "(never the current directory, its parents, the home directory or /).",
+    ),
+]
+ScenarioArgument = Annotated[
+    str, typer.Argument(help="Scenario TOML file, or the name of a shipped one (`mascot list`).")
+]
+
+
+class Interrupted(BaseException):
+    """SIGINT or SIGTERM: unwinds like KeyboardInterrupt (so staging folders are removed)."""
+
+    def __init__(self, code: int) -> None:
+        super().__init__(code)
+        self.code = code
+
+
+_received: list[int] = []  # signals received, in case C code swallowed the exception
+
+
+def _interrupt(signum: int, _frame) -> None:
+    _received.append(signum)
+    raise Interrupted(128 + signum)
+
+
+def _interrupted(err: BaseException | None) -> bool:
+    """Whether `err` is, or was caused by, an interruption (C extensions such as numpy's
+    __array__ protocol wrap an exception raised inside them in a SystemError)."""
+    while err is not None:
+        if isinstance(err, Interrupted | KeyboardInterrupt):
+            return True
+        err = err.__cause__ or err.__context__
+    return False
 
 
 def _fail(message: str) -> typer.Exit:
     console.print(f"[bold red]error:[/] {escape(message)}", highlight=False, soft_wrap=True)
     return typer.Exit(code=2)
+
+
+def _warn(messages: list[warnings.WarningMessage]) -> None:
+    for w in dict.fromkeys(str(m.message) for m in messages):
+        console.print(f"[yellow]warning:[/] {escape(w)}", highlight=False, soft_wrap=True)
 
 
 @contextmanager
@@ -60,12 +108,61 @@ def progress_bar(description: str, total: float, *, quiet: bool) -> Iterator:
         TimeElapsedColumn(),
     ]
     with Progress(*columns, console=console, transient=True) as bar:
-        task = bar.add_task(description, total=total, info="")
+        task = bar.add_task(escape(description), total=total, info="")
 
         def update(done: float, total_: float) -> None:
             bar.update(task, completed=done, total=total_, info=f"{done:.0f}/{total_:.0f}")
 
         yield update
+
+
+# ------------------------------------------------------------------------- the summary
+_UNITS = {  # key suffix -> unit (metrics.json names carry their unit, docs/scenarios.md)
+    "m2": "m²",
+    "mps": "m/s",
+    "m": "m",
+    "s": "s",
+    "ms": "ms",
+    "a": "A",
+    "v": "V",
+    "wh": "Wh",
+    "ah": "Ah",
+    "deg": "deg",
+    "kbps": "kbit/s",
+}
+
+
+def unit_of(key: str) -> str:
+    """The unit of a (flattened, dotted) metrics key, from the last part that names one."""
+    for part in reversed(key.split(".")):
+        words = part.split("_")
+        if len(words) > 1 and words[-1] in _UNITS:
+            return _UNITS[words[-1]]
+        if "ms" in words[1:-1]:  # solve_ms_median
+            return "ms"
+    return ""
+
+
+def shown(value: object) -> str:
+    """A metric value as a person reads it: fixed point with 4 significant digits where that
+    is readable, scientific notation otherwise, "-" for a missing value."""
+    if value is None:
+        return "-"
+    if isinstance(value, bool) or isinstance(value, int | str):
+        return str(value)
+    if isinstance(value, float):
+        rounded = float(f"{value:.4g}")  # 0.99999 is shown as 1.000, not 1.0000
+        if rounded == 0 or not math.isfinite(rounded):
+            return f"{rounded:g}"
+        magnitude = math.floor(math.log10(abs(rounded)))
+        if magnitude >= 6 or magnitude < -3:
+            return f"{rounded:.3e}"
+        if magnitude >= 3:
+            return f"{value:.0f}"  # every integer digit
+        return f"{rounded:.{3 - magnitude}f}"
+    if isinstance(value, list):
+        return "[" + ", ".join(shown(v) for v in value) + "]"
+    return str(value)
 
 
 def _flatten(metrics: dict, prefix: str = "") -> Iterator[tuple[str, object]]:
@@ -76,33 +173,37 @@ def _flatten(metrics: dict, prefix: str = "") -> Iterator[tuple[str, object]]:
             yield f"{prefix}{key}", value
 
 
-def _shown(value: object) -> str:
-    if isinstance(value, float):
-        return f"{value:.4g}"
-    if isinstance(value, list):
-        return "[" + ", ".join(_shown(v) for v in value) + "]"
-    return str(value)
-
-
-def _summary(metrics: dict) -> Table:
+def summary_table(metrics: dict) -> Table:
+    """metrics.json as a table: full key names (never cut), units, readable numbers."""
+    rows = list(_flatten(metrics))
     table = Table(show_header=True, header_style="bold")
-    table.add_column("metric")
-    table.add_column("value", justify="right")
-    for key, value in _flatten(metrics):
-        table.add_row(key, _shown(value))
+    table.add_column("metric", no_wrap=True, min_width=max(len(k) for k, _ in rows))
+    table.add_column("value", justify="right", overflow="fold")
+    table.add_column("unit")
+    for key, value in rows:
+        table.add_row(key, shown(value), unit_of(key))
     return table
+
+
+# ------------------------------------------------------------------------- commands
+def _scenario_path(name: str) -> Path:
+    from mascot.scenarios.registry import find_scenario
+
+    return find_scenario(name)
 
 
 @app.command()
 def run(
-    scenario: Annotated[Path, typer.Argument(help="Scenario TOML file (see `mascot list`).")],
+    scenario: ScenarioArgument,
     out_dir: Annotated[
-        Path | None, typer.Option("--out", help="Output folder [out/<scenario>].")
+        Path | None,
+        typer.Option("--out", help="Output folder (default: out/NAME, NAME the scenario's)."),
     ] = None,
     overrides: SetOption = None,
     animate: Annotated[bool, typer.Option("--animate", help="Also write mission.gif.")] = False,
     no_plots: Annotated[bool, typer.Option("--no-plots", help="Skip the PNG plots.")] = False,
     as_json: Annotated[bool, typer.Option("--json", help="Print metrics.json to stdout.")] = False,
+    overwrite: OverwriteOption = False,
     quiet: QuietOption = False,
 ) -> None:
     """Run a scenario and write metrics.json, trace.npz, scenario.resolved.toml and plots."""
@@ -110,10 +211,15 @@ def run(
     from mascot.scenarios.loading import load_scenario
 
     try:
-        sc = load_scenario(scenario, overrides)
-        target = out_dir or Path("out") / scenario.stem
-        horizon = runner_for(sc).horizon(sc)
-        with progress_bar(f"{sc.name}", horizon, quiet=quiet) as update:
+        path = _scenario_path(scenario)
+        sc = load_scenario(path, overrides)
+        target = out_dir or Path("out") / path.stem
+        runner = runner_for(sc)
+        runner.check(sc)
+        note = runner.note(sc) if runner.note else None
+        if note and not quiet:
+            console.print(f"note: {escape(note)}", highlight=False, soft_wrap=True)
+        with progress_bar(sc.name, runner.horizon(sc), quiet=quiet) as update:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
                 result = run_scenario(
@@ -122,21 +228,24 @@ def run(
                     progress=update,
                     plots=False if no_plots else None,
                     animate=animate or None,
+                    overwrite=overwrite,
                 )
     except ConfigError as err:
         raise _fail(str(err)) from None
-    for w in {str(w.message) for w in caught}:
-        console.print(f"[yellow]warning:[/] {escape(w)}", highlight=False)
+    _warn(caught)
     if as_json:
         out.print_json(json.dumps(result.metrics))
-    elif not quiet:
-        out.print(_summary(result.metrics))
-        out.print(f"results in [bold]{result.out_dir}[/]")
+        return
+    if not quiet:
+        out.print(summary_table(result.metrics))
+    out.print(f"results in {escape(str(result.out_dir))}", highlight=False, soft_wrap=True)
 
 
 @app.command()
 def validate(
-    scenario: Annotated[Path, typer.Argument(help="Scenario TOML file.")],
+    scenario: Annotated[
+        str, typer.Argument(help="Scenario or comparison file, or a shipped name.")
+    ],
     overrides: SetOption = None,
 ) -> None:
     """Check a scenario or comparison file (and overrides) without running it."""
@@ -145,79 +254,106 @@ def validate(
     from mascot.scenarios.loading import load_scenario
 
     try:
-        if is_comparison(scenario):
-            spec = load_comparison(scenario, overrides)
+        path = _scenario_path(scenario)
+        if is_comparison(path):
+            spec = load_comparison(path, overrides)
             scenarios = [sc for _, sc in spec.scenarios]
             what = spec.spec.description
         else:
-            scenarios = [load_scenario(scenario, overrides)]
+            scenarios = [load_scenario(path, overrides)]
             what = scenarios[0].description or scenarios[0].kind
         for sc in scenarios:
             runner_for(sc).check(sc)
     except ConfigError as err:
         raise _fail(str(err)) from None
-    out.print(f"{escape(str(scenario))}: valid ({escape(what)})")
+    out.print(f"{escape(str(path))}: valid ({escape(what)})", highlight=False, soft_wrap=True)
 
 
 @app.command(name="list")
 def list_scenarios() -> None:
-    """List the named scenarios shipped in experiments/."""
-    import tomllib
-
+    """List the scenarios shipped with mascot: `mascot run NAME` runs one."""
+    from mascot.scenarios.loading import read_toml
     from mascot.scenarios.registry import named_scenarios
 
-    table = Table("name", "file", "description")
+    table = Table("name", "kind", "description", show_lines=False)
     for name, path in named_scenarios().items():
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-        table.add_row(name, str(path.relative_to(path.parents[1])), data.get("description", ""))
+        data = read_toml(path)
+        kind = data.get("strategy", data.get("kind", ""))
+        table.add_row(name, kind, data.get("description", ""))
+    table.columns[0].no_wrap = True
     out.print(table)
 
 
 @app.command()
 def reproduce(
-    chapter: Annotated[str, typer.Argument(help="Which thesis results: ch4.")],
+    study: Annotated[
+        str, typer.Argument(help=f"Which study: {', '.join(STUDIES)}.", show_default=False)
+    ],
     out_dir: Annotated[
-        Path | None, typer.Option("--out", help="Output folder [out/reproduce_<chapter>].")
+        Path | None,
+        typer.Option("--out", help="Output folder (default: out/reproduce_STUDY)."),
     ] = None,
-    quick: Annotated[bool, typer.Option("--quick", help="Fewer seeds (1 instead of 5).")] = False,
+    quick: Annotated[bool, typer.Option("--quick", help="Fewer seeds (see each study).")] = False,
     jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, help="Parallel processes.")] = 2,
     fresh: Annotated[
         bool, typer.Option("--fresh", help="Rerun every run (stored runs are otherwise reused).")
     ] = False,
+    docs: Annotated[
+        Path | None,
+        typer.Option(
+            "--docs",
+            help="Also write the study's summary to DOCS/studies/STUDY.json and its tables "
+            "into the marked blocks of DOCS/*.md and DOCS/../README.md.",
+        ),
+    ] = None,
+    overwrite: OverwriteOption = False,
     quiet: QuietOption = False,
 ) -> None:
-    """Reproduce a chapter's tables and figures beside the thesis' numbers (report.md).
+    """Reproduce a thesis study's tables and figures beside the thesis' numbers (report.md).
 
-    A run whose metrics are stored for the same resolved scenario is reused; after changing
-    the code, use --fresh."""
-    from mascot.apps.reproduce import REPRODUCTIONS
+    A run whose metrics are stored for the same resolved scenario is reused (an interrupted
+    study resumes); after changing the code, use --fresh."""
+    from mascot.apps.reproduce import reproduce_study
+    from mascot.apps.studies import load_study
 
-    if chapter not in REPRODUCTIONS:
-        raise _fail(
-            f"chapter: {chapter!r} has no reproduction; allowed: {', '.join(REPRODUCTIONS)}"
-        )
-    target = out_dir or Path("out") / f"reproduce_{chapter}"
-    plan = REPRODUCTIONS[chapter]
-    if fresh:
-        shutil.rmtree(target / "runs", ignore_errors=True)
+    if study not in STUDIES:
+        raise _fail(f"study: {study!r} has no reproduction; allowed: {', '.join(STUDIES)}")
+    target = out_dir or Path("out") / f"reproduce_{study}"
     try:
+        plan = load_study(study)
         runs = plan.runs(quick=quick)
-        with progress_bar(f"reproduce {chapter}", len(runs), quiet=quiet) as update:
-            report = plan.execute(runs, target, jobs=jobs, progress=update)
+        with progress_bar(f"reproduce {study}", len(runs), quiet=quiet) as update:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                report = reproduce_study(
+                    study,
+                    runs,
+                    target,
+                    jobs=jobs,
+                    fresh=fresh,
+                    docs=docs,
+                    overwrite=overwrite,
+                    progress=update,
+                )
     except ConfigError as err:
         raise _fail(str(err)) from None
+    _warn(caught)
     if not quiet:
         typer.echo(report.read_text())
-        out.print(f"report in [bold]{report}[/]")
+    out.print(f"report in {escape(str(report))}", highlight=False, soft_wrap=True)
 
 
 @app.command()
 def compare(
-    comparison: Annotated[Path, typer.Argument(help="Comparison TOML file (kind = comparison).")],
+    comparison: Annotated[
+        str, typer.Argument(help="Comparison file (kind = comparison), or a shipped name.")
+    ],
     out_dir: Annotated[
-        Path | None, typer.Option("--out", help="Output folder [out/<comparison>].")
+        Path | None,
+        typer.Option("--out", help="Output folder (default: out/NAME, NAME the file's)."),
     ] = None,
     overrides: SetOption = None,
+    overwrite: OverwriteOption = False,
     quiet: QuietOption = False,
 ) -> None:
     """Run several strategies on the same path and bandwidth; compare area and circularity."""
@@ -225,8 +361,9 @@ def compare(
     from mascot.apps.pipeline import runner_for
 
     try:
-        spec = load_comparison(comparison, overrides)
-        target = out_dir or Path("out") / comparison.stem
+        path = _scenario_path(comparison)
+        spec = load_comparison(path, overrides)
+        target = out_dir or Path("out") / path.stem
         with contextlib.ExitStack() as stack:
 
             def bar(label: str):
@@ -238,21 +375,20 @@ def compare(
 
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
-                table = run_comparison(spec, target, progress=bar)
+                table = run_comparison(spec, target, progress=bar, overwrite=overwrite)
     except ConfigError as err:
         raise _fail(str(err)) from None
-    for w in {str(w.message) for w in caught}:
-        console.print(f"[yellow]warning:[/] {escape(w)}", highlight=False)
-    if quiet:
-        return
-    view = Table(show_header=True, header_style="bold")
-    view.add_column("metric")
-    for label in table:
-        view.add_column(escape(label), justify="right")
-    for key in HEADLINE_KEYS:
-        view.add_row(key, *(_shown(table[label][key]) for label in table))
-    out.print(view)
-    out.print(f"results in [bold]{target}[/]")
+    _warn(caught)
+    if not quiet:
+        view = Table(show_header=True, header_style="bold")
+        view.add_column("metric", no_wrap=True)
+        for label in table:
+            view.add_column(escape(label), justify="right")
+        view.add_column("unit")
+        for key in HEADLINE_KEYS:
+            view.add_row(key, *(shown(table[label][key]) for label in table), unit_of(key))
+        out.print(view)
+    out.print(f"results in {escape(str(target))}", highlight=False, soft_wrap=True)
 
 
 @app.command()
@@ -262,10 +398,7 @@ def bench(
     """Measure the performance targets (ratios against baselines measured in the same run)."""
     from mascot.apps.bench import run_benchmarks
 
-    try:
-        rows = run_benchmarks(quick=quick, console=console)
-    except ConfigError as err:
-        raise _fail(str(err)) from None
+    rows = run_benchmarks(quick=quick, console=console)
     table = Table("benchmark", "measured", "baseline", "ratio", "target", "ok")
     failed = False
     for row in rows:
@@ -282,10 +415,35 @@ def bench(
     raise typer.Exit(code=1 if failed else 0)
 
 
+def _usage_error_line(err) -> str:
+    """One line for a command-line usage error (unknown option, missing argument, ...)."""
+    ctx = getattr(err, "ctx", None)
+    hint = f" (see `{ctx.command_path} --help`)" if ctx is not None else ""
+    return f"{err.format_message()}{hint}".replace("\n", " ")
+
+
 def main() -> None:
-    """Console-script entry point."""
+    """Console-script entry point: signals and usage errors become one line and an exit code."""
+    from typer._click.exceptions import ClickException, NoArgsIsHelpError  # typer is pinned
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, _interrupt)
+    command = typer.main.get_command(app)
     try:
-        app()
-    except KeyboardInterrupt:
-        console.print("interrupted")
-        sys.exit(130)
+        code = command.main(prog_name="mascot", standalone_mode=False)
+    except NoArgsIsHelpError as err:
+        typer.echo(err.ctx.get_help())
+        sys.exit(0)
+    except ClickException as err:
+        console.print(
+            f"[bold red]error:[/] {escape(_usage_error_line(err))}", highlight=False, soft_wrap=True
+        )
+        sys.exit(err.exit_code)
+    except BaseException as err:
+        if not (_received or _interrupted(err)):
+            raise
+        code = 0
+    if _received or code == 130:  # 130: typer's own KeyboardInterrupt handling
+        console.print("interrupted", highlight=False)
+        sys.exit(128 + _received[0] if _received else 130)
+    sys.exit(code or 0)

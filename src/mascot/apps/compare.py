@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import re
-import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -52,8 +51,8 @@ class Comparison:
 def is_comparison(path: str | Path) -> bool:
     """Whether a readable TOML file declares `kind = "comparison"` (False if unreadable)."""
     try:
-        return tomllib.loads(Path(path).read_text(encoding="utf-8")).get("kind") == "comparison"
-    except (OSError, tomllib.TOMLDecodeError):
+        return read_toml(Path(path)).get("kind") == "comparison"
+    except ConfigError:
         return False
 
 
@@ -64,6 +63,19 @@ def load_comparison(path: str | Path, overrides: list[str] | None = None) -> Com
     if data.get("kind") != "comparison":
         raise ConfigError(f"kind: {str(path)!r} is not a comparison file; run it with mascot run")
     spec = validate(ComparisonFile, data)
+    folders: dict[str, str] = {}
+    for k, run in enumerate(spec.runs):
+        slug = _slug(run.label)
+        if not slug:
+            raise ConfigError(
+                f"runs[{k}].label: {run.label!r} has no letter or digit to name its folder"
+            )
+        if slug in folders:
+            raise ConfigError(
+                f"runs[{k}].label: {run.label!r} names the same run folder ({slug!r}) as "
+                f"{folders[slug]!r}; give every run its own label"
+            )
+        folders[slug] = run.label
     scenarios, used = [], set()
     for k, run in enumerate(spec.runs):
         try:
@@ -98,6 +110,8 @@ def _slug(label: str) -> str:
 
 def comparison_figures(results: dict[str, object], out_dir: Path, *, sample_s: float) -> None:
     """Figs. 7.4.5 and 7.4.6 from the runs' results (label -> SwarmResult or GridResult)."""
+    import shapely
+
     from mascot.metrics.coverage import swept_area
     from mascot.metrics.formation import circularity, mission_samples
     from mascot.plots.comparison import save_comparison_plots
@@ -107,7 +121,9 @@ def comparison_figures(results: dict[str, object], out_dir: Path, *, sample_s: f
         t, pos = mission_samples(result, sample_s)
         covered[label] = swept_area(pos, aperture_deg=result.aperture_deg)
         cps[label] = (t, circularity(pos, aperture_deg=result.aperture_deg))
-    save_comparison_plots(covered, cps, next(iter(results.values())).path_xy, out_dir)
+    first = next(iter(results.values()))
+    target = shapely.box(*first.area_bounds)  # the same area in every run (`same`)
+    save_comparison_plots(covered, cps, first.path_xy, out_dir, target=target)
 
 
 def run_comparison(
@@ -115,15 +131,24 @@ def run_comparison(
     out_dir: str | Path,
     *,
     progress: Callable[[str], Callable[[float, float], None] | None] | None = None,
+    overwrite: bool = False,
 ) -> dict[str, dict]:
     """Run every scenario into `out_dir/<label>/`, then the side-by-side outputs.
 
     `progress(label)` may return a progress callback for that run. Returns
-    {label: {headline key: value}} (also written as comparison.json).
+    {label: {headline key: value}} (also written as comparison.json). Every scenario and the
+    output folder are checked before the first run starts.
     """
-    from mascot.apps.pipeline import run_scenario, staged_folder
+    from mascot.apps.folders import check_output_folder, staged_folder
+    from mascot.apps.pipeline import run_scenario, runner_for
 
-    with staged_folder(Path(out_dir)) as tmp:
+    for label, sc in comparison.scenarios:
+        try:
+            runner_for(sc).check(sc)
+        except ConfigError as err:
+            raise ConfigError(f"runs ({label}): {err}") from None
+    check_output_folder(Path(out_dir), overwrite=overwrite)
+    with staged_folder(Path(out_dir), kind="comparison", overwrite=overwrite) as tmp:
         table, results = {}, {}
         for label, sc in comparison.scenarios:
             output = run_scenario(sc, tmp / _slug(label), progress=progress and progress(label))
@@ -153,7 +178,7 @@ def _report(comparison: Comparison, table: dict[str, dict]) -> str:
         lines.append(f"| {key} | " + " | ".join(shown) + " |")
     base = table[labels[-1]]
     for label in labels[:-1]:
-        for key in ("covered_area_m2", "circularity_mean"):
+        for key in ("covered_area_in_target_m2", "circularity_mean"):
             a, b = table[label][key], base[key]
             if isinstance(a, float) and isinstance(b, float) and b > 0:
                 lines.append(f"\n{label} / {labels[-1]}, {key}: {a / b:.3f}")

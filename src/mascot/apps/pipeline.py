@@ -1,22 +1,21 @@
 """Run a validated scenario end to end and write its output folder.
 
-The folder is assembled in a hidden sibling and renamed into place at the end, so a run that
-fails (bad input found while wiring, an interrupted simulation) leaves nothing half-written.
+The folder is checked before the simulation starts and assembled in a hidden sibling that is
+renamed into place at the end (`apps.folders`), so a run that fails (bad input found while
+wiring, an interrupted simulation) leaves nothing half-written and never deletes a user's file.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
-import os
-import shutil
-import tempfile
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 from pydantic import BaseModel
 
+from mascot.apps.folders import check_output_folder, staged_folder
 from mascot.errors import ConfigError
 from mascot.scenarios.grid_schema import SwarmGridScenario
 from mascot.scenarios.loading import scenario_to_toml
@@ -32,8 +31,8 @@ __all__ = [
     "Runner",
     "read_run",
     "run_scenario",
+    "scenario_sha256",
     "simulate",
-    "staged_folder",
 ]
 
 ProgressCallback = Callable[[float, float], None]
@@ -58,6 +57,7 @@ class Runner:
     horizon: Callable[[BaseModel], float]  # simulated seconds, for the progress bar
     read: Callable[[Path], object]  # the result container from a run folder's trace.npz
     animate: Callable[[object, Path], None] | None = None  # an animation, if the kind has one
+    note: Callable[[BaseModel], str | None] | None = None  # said before the run, if anything
 
 
 def _swarm_check(sc: SwarmPathScenario) -> None:
@@ -132,18 +132,34 @@ def _microgrid_simulate(sc: MicrogridScenario, progress: ProgressCallback | None
     return result, microgrid_metrics(result, consensus_tolerance=sc.consensus.consensus_tolerance)
 
 
+def _microgrid_note(sc: MicrogridScenario) -> str | None:
+    """Warn that numba compiles the loop on the first run (no cached machine code yet)."""
+    from mascot.simulation import microgrid
+
+    loop = (
+        microgrid.simulate_ideal if sc.simulation.plant == "ideal" else microgrid.simulate_converter
+    )
+    cached = Path(loop.stats.cache_path).glob(f"*.{loop.__name__}-*.nbi")
+    if any(cached):
+        return None
+    return (
+        "first run of this microgrid loop: compiling it once with numba (about 10-20 s); "
+        "later runs reuse the compiled code"
+    )
+
+
 def _microgrid_plot(sc: MicrogridScenario, result, folder: Path) -> None:
     from mascot.plots.microgrid import save_microgrid_plots
 
     save_microgrid_plots(result, folder)
     if sc.simulation.plant == "converter":  # the current loop used, beside the thesis' filter
         from mascot.controllers.pi import loop_analysis
-        from mascot.models.converter import THESIS_SLOW_FILTER
+        from mascot.models.converter import SLOW_FILTER
         from mascot.plots.converter import plot_current_loop
         from mascot.scenarios.build_microgrid import converter_setup
 
         params, gains, report = converter_setup(sc)
-        slow = loop_analysis(replace(THESIS_SLOW_FILTER, gain_a=params.gain_a), gains)
+        slow = loop_analysis(replace(SLOW_FILTER, gain_a=params.gain_a), gains)
         fig = plot_current_loop(report, slow)
         fig.savefig(folder / "current_loop.png", dpi=130)
 
@@ -171,6 +187,7 @@ RUNNERS: dict[type[BaseModel], Runner] = {
         _microgrid_plot,
         lambda sc: sc.simulation.duration_s,
         read=MicrogridResult.read,
+        note=_microgrid_note,
     ),
 }
 
@@ -194,23 +211,9 @@ def simulate(scenario: BaseModel, progress: ProgressCallback | None = None) -> R
     return RunOutput(result, {"scenario": scenario.name, "seed": scenario.seed, **metrics})
 
 
-@contextmanager
-def staged_folder(out_dir: Path) -> Iterator[Path]:
-    """A hidden sibling of `out_dir` to write into, renamed to `out_dir` (replacing it) when
-    the block ends normally and deleted when it raises: nothing is ever half-written."""
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
-    umask = os.umask(0)
-    os.umask(umask)
-    tmp.chmod(0o777 & ~umask)  # mkdtemp makes it private; the result folder should not be
-    try:
-        yield tmp
-        if out_dir.exists():
-            shutil.rmtree(out_dir)
-        os.replace(tmp, out_dir)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+def scenario_sha256(scenario: BaseModel) -> str:
+    """Hash of the fully resolved scenario: two runs with the same hash are the same run."""
+    return hashlib.sha256(scenario_to_toml(scenario).encode()).hexdigest()
 
 
 def run_scenario(
@@ -220,16 +223,23 @@ def run_scenario(
     progress: ProgressCallback | None = None,
     plots: bool | None = None,
     animate: bool | None = None,
+    overwrite: bool = False,
 ) -> RunOutput:
-    """Simulate `scenario` and write metrics.json, trace.npz, scenario.resolved.toml, plots."""
+    """Simulate `scenario` and write metrics.json, trace.npz, scenario.resolved.toml, plots.
+
+    Every check (the scenario's, the output folder's) runs before the simulation starts.
+    """
     out_dir = Path(out_dir)
     runner = runner_for(scenario)
     want_plots = scenario.output.plots if plots is None else plots
     want_gif = getattr(scenario.output, "animate", False) if animate is None else animate
     if want_gif and runner.animate is None:
         raise ConfigError(f"--animate: {scenario.kind} scenarios have no animation")
+    runner.check(scenario)
+    check_output_folder(out_dir, overwrite=overwrite)
     output = simulate(scenario, progress)
-    with staged_folder(out_dir) as tmp:
+    digest = scenario_sha256(scenario)
+    with staged_folder(out_dir, kind="run", overwrite=overwrite, scenario_sha256=digest) as tmp:
         (tmp / "metrics.json").write_text(
             json.dumps(output.metrics, indent=2, allow_nan=False) + "\n"
         )

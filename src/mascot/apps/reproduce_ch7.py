@@ -5,27 +5,31 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mascot.apps.reproduce import Run, _stat
+import numpy as np
+
+from mascot.apps.reproduce import Reproduction, Run, stat
 from mascot.scenarios.comparison_schema import ComparisonFile
 from mascot.scenarios.loading import read_toml, validate
 from mascot.scenarios.registry import EXPERIMENTS_DIR
 
-__all__ = ["ch7_report", "ch7_runs"]
+__all__ = ["CH7", "ch7_runs", "ch7_summary", "render_ch7"]
 
 RULES = ("blend", "thesis")
 SPEEDS = (0.3, 0.4, 0.5)
 COMPARISON = EXPERIMENTS_DIR / "ch7_vs_ch4_n9.toml"
 
 
-def _comparison_runs() -> list[tuple[str, str, tuple[str, ...]]]:
-    """(label, scenario stem, overrides) of each run of the shipped comparison file."""
+def _comparison_runs() -> list[tuple[str, str, str, tuple[str, ...]]]:
+    """(label, run label, scenario stem, overrides) of each run of the shipped comparison."""
     spec = validate(ComparisonFile, read_toml(COMPARISON, "comparison file"))
-    return [(r.label, Path(r.scenario).stem, tuple(r.set)) for r in spec.runs]
+    return [(r.label, f"compare{k}", Path(r.scenario).stem, tuple(r.set))
+            for k, r in enumerate(spec.runs)]  # fmt: skip
 
 
 def ch7_runs(*, quick: bool = False) -> list[Run]:
-    """The shipped mission; corner rule x leader speed; random-start rendezvous; grid vs
-    NMPC on the same ground. Seeds 0..4 (0 and 1 with --quick)."""
+    """The shipped mission; corner rule x leader speed; random-start rendezvous; every run of
+    the shipped comparison (grid, grid with the thesis' corner rule, NMPC) on the same ground.
+    Seeds 0..4 (0 and 1 with --quick)."""
     seeds = range(2 if quick else 5)
     runs = [Run("mission", "ch7_grid_n9", keep_folder=True)]
     runs += [
@@ -39,112 +43,182 @@ def ch7_runs(*, quick: bool = False) -> list[Run]:
         for s in seeds
     ]  # fmt: skip
     runs += [
-        Run(f"compare_{stem}_seed{s}", stem, (*sets, f"seed={s}"), keep_folder=s == 0)
-        for _, stem, sets in _comparison_runs() for s in seeds
+        Run(f"{name}_seed{s}", stem, (*sets, f"seed={s}"), keep_folder=s == 0)
+        for _, name, stem, sets in _comparison_runs() for s in seeds
     ]  # fmt: skip
     return runs
 
 
-def ch7_report(results: dict[str, dict], out_dir: Path) -> Path:
+def _values(results: dict[str, dict], prefix: str, key: str) -> list:
+    labels = sorted((k for k in results if k.rsplit("_seed", 1)[0] == prefix),
+                    key=lambda k: int(k.rsplit("seed", 1)[1]))  # fmt: skip
+    return [results[k][key] for k in labels]
+
+
+def ch7_summary(results: dict[str, dict], out_dir: Path) -> dict:
+    """The study's numbers, and Figs. 7.4.5/7.4.6 from the seed-0 comparison runs."""
     from mascot.apps.compare import comparison_figures
     from mascot.apps.pipeline import read_run
 
-    seeds = sorted({int(k.rsplit("seed", 1)[1]) for k in results if "seed" in k})
     m = results["mission"]
-    lines = [
-        "# Thesis ch. 7 reproduced",
-        "",
-        f"Command: `mascot reproduce ch7`; bandwidth seeds {seeds[0]}..{seeds[-1]}.",
-        "",
-        "## The shipped mission (`experiments/ch7_grid_n9.toml`, seed 0)",
-        "",
-        f"- mission complete: {m['mission_complete']} in {m['mission_time_s']:.1f} s; "
-        f"covered area {m['covered_area_m2']:.0f} m²; mean circularity "
-        f"{m['circularity_mean']:.3f}",
-        f"- detachments (union of footprints disconnected or with a hole, every 10 ms step): "
-        f"{m['detachment_events']} events, {m['coverage_gap_time_s']:.2f} s",
-        f"- max |v| per axis: x {m['max_speed_mps']['x']:.3f}, y {m['max_speed_mps']['y']:.3f}, "
-        f"z {m['max_speed_mps']['z']:.3f} m/s (M = {m['velocity_bound_mps']:g} m/s)",
-        f"- leader cross-track error: RMSE {m['leader_path_error_rmse_m']:.3f} m, "
-        f"max {m['leader_path_error_max_m']:.3f} m",
-        f"- altitude tracking RMSE {m['reference_tracking_rmse_m']['z']:.3f} m; "
-        f"min distance {m['min_distance_m']:.2f} m (safety {m['safety_distance_m']:g} m)",
-        "",
-        "Figures: `mission/coverage_trajectories.png` (Fig. 7.4.1), "
-        "`mission/altitude_tracking.png` (7.4.2), `mission/control_inputs.png` (7.4.3), "
-        "`mission/leader_velocity.png` (7.4.4).",
-        "",
-        "## Corner rule and leader speed vs detachments (gamma = 2 m)",
-        "",
-        "The thesis' rule switches between (7.11)/(7.12) and (7.13)/(7.14) abruptly; `blend`",
-        "slides between them (docs/thesis-notes.md). The predicted pursuit lag is the steady",
-        "distance a follower trails a neighbour moving at the leader's speed.",
-        "",
-        "| corner rule | leader speed (m/s) | predicted lag (m) | runs with a gap | "
-        "gap time (s) | covered area (m²) | mean CP |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
-    ]
-    for rule in RULES:
-        for v in SPEEDS:
-            rs = [results[f"{rule}_v{v:.1f}_seed{s}"] for s in seeds]
-            gaps = [r["coverage_gap_time_s"] for r in rs]
-            lines.append(
-                f"| {rule} | {v:.1f} | {rs[0]['predicted_pursuit_lag_m']:.2f} | "
-                f"{sum(g > 0 for g in gaps)} of {len(rs)} | {_stat(gaps)} | "
-                f"{_stat([r['covered_area_m2'] for r in rs], 0)} | "
-                f"{_stat([r['circularity_mean'] for r in rs])} |"
-            )
-    rv = [results[f"rendezvous_seed{s}"]["rendezvous"] for s in seeds]
-    lines += [
-        "",
-        "## Rendezvous from random starts (beyond the thesis)",
-        "",
-        "Nine agents drawn in a 60 m box, at least 6 m apart, assigned to the cells by optimal",
-        "transport and flown along synchronised lines with the bounded controller.",
-        "",
-        f"- converged: {sum(r['converged'] for r in rv)} of {len(rv)}",
-        f"- rendezvous time: {_stat([r['time_s'] for r in rv], 1)} s; total distance flown: "
-        f"{_stat([r['total_distance_m'] for r in rv], 0)} m",
-        f"- smallest distance between two agents: {min(r['min_distance_m'] for r in rv):.2f} m "
-        f"(safety distance {m['safety_distance_m']:g} m)",
-        "",
-        "## Grid formation vs ch. 4 NMPC on the same ground (Sec. 7.4.3, N = 9)",
-        "",
-        "`experiments/ch7_vs_ch4_n9.toml`: same path, leader speed, bandwidth field and "
-        "altitude range.",
-        "",
-        "| strategy | covered area (m²) | mean CP | gap time (s) | mission time (s) |",
-        "| --- | --- | --- | --- | --- |",
-    ]
-    per = {}
-    for label, stem, _ in _comparison_runs():
-        rs = [results[f"compare_{stem}_seed{s}"] for s in seeds]
-        per[label] = rs
-        lines.append(
-            f"| {label} | {_stat([r['covered_area_m2'] for r in rs], 0)} | "
-            f"{_stat([r['circularity_mean'] for r in rs])} | "
-            f"{_stat([r['coverage_gap_time_s'] for r in rs])} | "
-            f"{_stat([r['mission_time_s'] for r in rs], 1)} |"
-        )
-    (a_label, a), (b_label, b) = list(per.items())[:2]
-    area = [x["covered_area_m2"] / y["covered_area_m2"] for x, y in zip(a, b, strict=True)]
-    cp = [x["circularity_mean"] - y["circularity_mean"] for x, y in zip(a, b, strict=True)]
-    lines += [
-        "",
-        f"{a_label} / {b_label} covered area: {_stat(area)} (larger on "
-        f"{sum(r > 1 for r in area)} of {len(area)} seeds); mean CP difference "
-        f"{_stat(cp)} (higher on {sum(c > 0 for c in cp)} of {len(cp)} seeds).",
-        "",
-        "![coverage](coverage_comparison.png)",
-        "",
-        "![circularity](circularity_comparison.png)",
-        "",
-    ]
+    corner = {
+        rule: {
+            f"{v:.1f}": {
+                "predicted_lag_m": _values(results, f"{rule}_v{v:.1f}", "predicted_pursuit_lag_m")[
+                    0
+                ],
+                "gap_time_s": _values(results, f"{rule}_v{v:.1f}", "coverage_gap_time_s"),
+                "area_in_target_m2": _values(
+                    results, f"{rule}_v{v:.1f}", "covered_area_in_target_m2"
+                ),
+                "circularity_mean": _values(results, f"{rule}_v{v:.1f}", "circularity_mean"),
+            }
+            for v in SPEEDS
+        }
+        for rule in RULES
+    }
+    rv = _values(results, "rendezvous", "rendezvous")
+    strategies = {}
+    for label, name, _, _ in _comparison_runs():
+        strategies[label] = {
+            key: _values(results, name, key)
+            for key in ("covered_area_in_target_m2", "covered_area_m2", "circularity_mean",
+                        "coverage_gap_time_s", "mission_time_s", "min_distance_m")
+        }  # fmt: skip
+    labels = list(strategies)
+    base = labels[-1]  # the comparison file lists the ch. 4 NMPC last
+    ratios = {
+        label: {
+            "area_in_target_ratio": list(
+                np.divide(
+                    strategies[label]["covered_area_in_target_m2"],
+                    strategies[base]["covered_area_in_target_m2"],
+                )  # fmt: skip
+            ),
+            "circularity_difference": list(
+                np.subtract(
+                    strategies[label]["circularity_mean"], strategies[base]["circularity_mean"]
+                )  # fmt: skip
+            ),
+        }
+        for label in labels[:-1]
+    }
     loaded = {
-        label: read_run(out_dir / f"compare_{stem}_seed0")[1]
-        for label, stem, _ in _comparison_runs()
+        label: read_run(out_dir / f"{name}_seed0")[1] for label, name, _, _ in _comparison_runs()
     }
     comparison_figures(loaded, out_dir, sample_s=0.1)
-    report = out_dir / "report.md"
-    report.write_text("\n".join(lines))
-    return report
+    return {
+        "seeds": len(rv),
+        "mission": {
+            k: m[k]
+            for k in (
+                "mission_complete",
+                "mission_time_s",
+                "covered_area_m2",
+                "covered_area_in_target_m2",
+                "circularity_mean",
+                "detachment_events",
+                "coverage_gap_time_s",
+                "max_speed_mps",
+                "velocity_bound_mps",
+                "leader_path_error_rmse_m",
+                "leader_path_error_max_m",
+                "min_distance_m",
+                "safety_distance_m",
+            )
+        },  # fmt: skip
+        "mission_steps": round(m["mission_time_s"] / 0.01),
+        "altitude_rmse_m": m["reference_tracking_rmse_m"]["z"],
+        "corner_rule": corner,
+        "rendezvous": {
+            "converged": sum(r["converged"] for r in rv),
+            "time_s": [r["time_s"] for r in rv],
+            "total_distance_m": [r["total_distance_m"] for r in rv],
+            "min_distance_m": min(r["min_distance_m"] for r in rv),
+        },
+        "strategies": strategies,
+        "versus": {"base": base, "ratios": ratios},
+        "min_distance_m": min(
+            min(m["min_distance_m"] for k, m in results.items() if "rendezvous" not in k),
+            min(r["min_distance_m"] for r in rv),
+        ),
+    }
+
+
+def render_ch7(s: dict) -> dict[str, str]:
+    """Markdown blocks of the ch. 7 study, from its summary alone."""
+    m = s["mission"]
+    v = m["max_speed_mps"]
+    mission = [
+        f"Shipped mission (`experiments/ch7_grid_n9.toml`, seed 0): complete "
+        f"{m['mission_complete']} in {m['mission_time_s']:.1f} s; "
+        f"{m['detachment_events']} detachments in {s['mission_steps']:,} control steps "
+        f"(union of footprints disconnected or with a hole, tested every 10 ms); max |v| per "
+        f"axis x {v['x']:.3f}, y {v['y']:.3f}, z {v['z']:.3f} m/s (M = {m['velocity_bound_mps']:g} "
+        f"m/s); leader cross-track RMSE {m['leader_path_error_rmse_m']:.3f} m (max "
+        f"{m['leader_path_error_max_m']:.3f} m); altitude tracking RMSE "
+        f"{s['altitude_rmse_m']:.3f} m; "
+        f"covered area {m['covered_area_in_target_m2']:,.0f} m² inside the target "
+        f"({m['covered_area_m2']:,.0f} m² in all); smallest distance between two agents "
+        f"{m['min_distance_m']:.2f} m (safety distance {m['safety_distance_m']:g} m).",
+    ]
+    corner = [
+        f"Corner rule and leader speed vs detachments (gamma = 2 m, {s['seeds']} seeds):",
+        "",
+        "| corner rule | leader speed (m/s) | predicted lag (m) | runs with a gap | gap time (s) "
+        "| covered area in target (m²) | mean CP |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for rule, speeds in s["corner_rule"].items():
+        for speed, c in speeds.items():
+            gaps = c["gap_time_s"]
+            corner.append(
+                f"| {rule} | {speed} | {c['predicted_lag_m']:.2f} | "
+                f"{sum(g > 0 for g in gaps)} of {len(gaps)} | {stat(gaps)} | "
+                f"{stat(c['area_in_target_m2'], 0)} | {stat(c['circularity_mean'])} |"
+            )
+    r = s["rendezvous"]
+    rendezvous = [
+        f"Rendezvous from random starts (beyond the thesis, {s['seeds']} seeds): "
+        f"{r['converged']} of {len(r['time_s'])} converged in {stat(r['time_s'], 1)} s, "
+        f"{stat(r['total_distance_m'], 0)} m flown in all; smallest distance between two agents "
+        f"{r['min_distance_m']:.2f} m (safety distance {s['mission']['safety_distance_m']:g} m).",
+    ]
+    versus = [
+        f"Same path, leader speed, bandwidth field and altitude range, N = 9, {s['seeds']} seeds "
+        "(`mascot compare experiments/ch7_vs_ch4_n9.toml` for one):",
+        "",
+        "| strategy | covered area in the 160 x 100 m target (m²) | covered area in all (m²) "
+        "| mean CP (7.39) | gap time (s) | mission time (s) |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for label, st in s["strategies"].items():
+        versus.append(
+            f"| {label} | {stat(st['covered_area_in_target_m2'], 0)} | "
+            f"{stat(st['covered_area_m2'], 0)} | {stat(st['circularity_mean'])} | "
+            f"{stat(st['coverage_gap_time_s'])} | {stat(st['mission_time_s'], 1)} |"
+        )
+    base = s["versus"]["base"]
+    versus.append("")
+    for label, q in s["versus"]["ratios"].items():
+        area, cp = q["area_in_target_ratio"], q["circularity_difference"]
+        versus.append(
+            f"- {label} / {base}, area in the target: {stat(area)} (larger on "
+            f"{sum(a > 1 for a in area)} of {len(area)} seeds); mean CP difference {stat(cp)} "
+            f"(higher on {sum(c > 0 for c in cp)} of {len(cp)} seeds)."
+        )
+    return {
+        "mission": "\n".join(mission),
+        "corner_rule": "\n".join(corner),
+        "rendezvous": "\n".join(rendezvous),
+        "versus": "\n".join(versus),
+    }
+
+
+CH7 = Reproduction(
+    title="Thesis ch. 7 reproduced (`mascot reproduce ch7`)",
+    runs=ch7_runs,
+    summarise=ch7_summary,
+    render=render_ch7,
+    figures=("coverage_comparison.png", "circularity_comparison.png"),
+)

@@ -288,12 +288,20 @@ class CoverageNmpc:
         self._u_prev = np.array(u, dtype=float)
         return self._u_prev, result.success
 
+    def applied(self, u: np.ndarray) -> None:
+        """Record the input actually applied (the safety filter may have changed the one
+        `compute` returned): the next solve's Delta u bound (4.7) and J_du start from it."""
+        self._u_prev = np.array(u, dtype=float)
+
     def planned_inputs(self) -> np.ndarray:
         """The current plan u(t..t+Nc-1), (Nc, 3) m/s."""
         return self._w[: 3 * self.n_c].reshape(self.n_c, 3)
 
     def predicted_states(self, s0: np.ndarray, n_steps: int) -> np.ndarray:
-        """States s(t+1..t+n_steps) of the current plan from s0, inputs held after Nc; (n, 3)."""
-        u = self.planned_inputs()
+        """States s(t+1..t+n_steps) of the current plan from s0, inputs held after Nc; (n, 3).
+
+        The first input is the one applied (see `applied`), the rest the plan's."""
+        u = self.planned_inputs().copy()
+        u[0] = self._u_prev
         idx = np.minimum(np.arange(n_steps), self.n_c - 1)
         return s0 + self.ts * np.cumsum(u[idx], axis=0)

@@ -19,6 +19,7 @@ __all__ = [
     "TIMING_KEYS",
     "covered_region",
     "efficiency",
+    "finite_or_none",
     "min_pairwise_distance",
     "rising_edges",
     "swarm_metrics",
@@ -45,11 +46,19 @@ def efficiency(result: SwarmResult) -> float:
 
 
 def min_pairwise_distance(result: SwarmResult) -> np.ndarray:
-    """(T+1,) m, smallest planar distance between any two agents at each sample (as in (4.5))."""
+    """(T+1,) m, smallest planar distance between any two agents at each sample (as in (4.5));
+    inf for a single agent."""
+    if result.n_agents < 2:
+        return np.full(len(result.positions), np.inf)
     xy = result.positions[:, :, :2]
     d = np.linalg.norm(xy[:, :, None, :] - xy[:, None, :, :], axis=-1)
     iu = np.triu_indices(result.n_agents, 1)
     return d[:, iu[0], iu[1]].min(axis=1)
+
+
+def finite_or_none(x: float) -> float | None:
+    """x as a float, or None (JSON null) when it is not finite (e.g. no pair of agents)."""
+    return float(x) if np.isfinite(x) else None
 
 
 def rising_edges(flags: np.ndarray) -> int:
@@ -103,13 +112,16 @@ def swarm_metrics(
             "overall": float(np.sqrt(np.mean(err[after] ** 2))) if after.any() else None,
         },
         "leader_path_error_rmse_m": float(np.sqrt(np.mean(leader_err**2))),
-        "min_distance_m": float(min_pairwise_distance(result).min()),
+        "min_distance_m": finite_or_none(min_pairwise_distance(result).min()),
         "safety_distance_m": float(2 * result.r_safe_m),
         "max_abs_input_mps": {
             "leader_xy": float(speeds[:, 0, :2].max()) if len(speeds) else 0.0,
             "followers_xy": float(speeds[:, 1:, :2].max()) if len(speeds) else 0.0,
             "z": float(speeds[:, :, 2].max()) if len(speeds) else 0.0,
         },
+        "safety_filter_active_fraction": float(result.safety_active.mean())
+        if result.safety_active.size
+        else 0.0,
         "solver_failures": int(result.solver_failed.sum()),
         "solver_calls": int(result.solver_failed.size),
         "solve_ms_median": float(np.median(solve)) if solve.size else None,

@@ -10,7 +10,12 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
-from mascot.metrics.coverage import min_pairwise_distance, rising_edges, swept_area
+from mascot.metrics.coverage import (
+    finite_or_none,
+    min_pairwise_distance,
+    rising_edges,
+    swept_area,
+)
 from mascot.metrics.formation import circularity, coverage_gaps, mission_samples
 from mascot.simulation.grid_mission import pursuit_lag
 from mascot.simulation.grid_results import GridResult
@@ -71,14 +76,14 @@ def grid_metrics(
         "leader_carrot_lag_rmse_m": rms(lag),
         "predicted_pursuit_lag_m": pursuit_lag(path_speed_mps, kp=kp, kd=kd, m=result.m_mps),
         "gamma_m": float(result.gamma_m),
-        "min_distance_m": float(d_min[k0:].min()),
+        "min_distance_m": finite_or_none(d_min[k0:].min()),
         "safety_distance_m": float(2 * result.r_safe_m),
         "rendezvous": None
         if k0 == 0
         else {
             "time_s": float(k0 * ts),
             "total_distance_m": float(moved.sum()),
-            "min_distance_m": float(d_min[: k0 + 1].min()),
+            "min_distance_m": finite_or_none(d_min[: k0 + 1].min()),
             "converged": bool(result.rendezvous_converged),
         },
     }

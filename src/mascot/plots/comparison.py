@@ -19,11 +19,16 @@ __all__ = ["plot_coverage_comparison", "save_comparison_plots"]
 _BORDERS = ("tab:orange", "tab:blue", *TAB10[2:])
 
 
-def plot_coverage_comparison(covered: dict[str, BaseGeometry], path_xy: np.ndarray) -> Figure:
-    """The area each run covered, as filled outlines over the shared path; Fig. 7.4.5."""
+def plot_coverage_comparison(
+    covered: dict[str, BaseGeometry], path_xy: np.ndarray, target: BaseGeometry
+) -> Figure:
+    """The area each run covered, as filled outlines over the shared path and the target
+    area (black); the legend gives the area inside the target and in all; Fig. 7.4.5."""
     fig = Figure(figsize=(9.0, 6.0), layout="constrained")
     ax = fig.add_subplot()
+    ax.plot(*target.exterior.xy, color="black", linewidth=1.5, label="target area")
     for (label, region), color in zip(covered.items(), _BORDERS, strict=False):
+        inside = region.intersection(target).area
         for j, polygon in enumerate(_polygons(region)):
             ax.add_patch(
                 PathPatch(
@@ -32,14 +37,16 @@ def plot_coverage_comparison(covered: dict[str, BaseGeometry], path_xy: np.ndarr
                     alpha=0.18,
                     edgecolor=color,
                     linewidth=2.0,
-                    label=f"{label}: {region.area:.0f} m²" if j == 0 else None,
+                    label=f"{label}: {inside:,.0f} m² in target ({region.area:,.0f} m² in all)"
+                    if j == 0
+                    else None,
                 )
             )
     ax.plot(*path_xy.T, "k--", linewidth=1.2, label="reference path")
     ax.autoscale_view()
     ax.set(aspect="equal", xlabel="x [m]", ylabel="y [m]", title="Covered area")
     ax.grid(alpha=0.3)
-    ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.1), ncols=3, fontsize=9)
+    ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.1), ncols=2, fontsize=9)
     return fig
 
 
@@ -48,10 +55,12 @@ def save_comparison_plots(
     circularity: dict[str, tuple[np.ndarray, np.ndarray]],
     path_xy: np.ndarray,
     out_dir: str | Path,
+    *,
+    target: BaseGeometry,
 ) -> list[Path]:
     return save_figures(
         {
-            "coverage_comparison.png": lambda: plot_coverage_comparison(covered, path_xy),
+            "coverage_comparison.png": lambda: plot_coverage_comparison(covered, path_xy, target),
             "circularity_comparison.png": lambda: plot_circularity(circularity, _BORDERS),
         },
         out_dir,

@@ -15,6 +15,7 @@ from mascot.controllers.coverage_nmpc import (
     AgentLimits,
     CoverageNmpc,
 )
+from mascot.controllers.safety_filter import SafetyFilter
 from mascot.environment.bandwidth import BandwidthField
 from mascot.errors import ConfigError
 from mascot.planners.paths import ArcLengthPath, road_path, semicircle_path, sine_path
@@ -28,6 +29,7 @@ __all__ = [
     "build_swarm_mission",
     "check_geometry",
     "check_path",
+    "check_start_separation",
     "initial_positions",
 ]
 
@@ -111,7 +113,21 @@ def check_geometry(sc: SwarmPathScenario) -> tuple[ArcLengthPath, np.ndarray]:
             "swarm.initial_spacing_m: followers would start outside the area; "
             "reduce it or move the path's start inside"
         )
+    check_start_separation(
+        pos0, 2 * sc.nmpc.r_safe_m, "swarm.initial_spacing_m", "raise it or use fewer agents"
+    )
     return path, pos0
+
+
+def check_start_separation(pos0: np.ndarray, safety_m: float, key: str, remedy: str) -> None:
+    """ConfigError naming `key` if two agents would start closer than the safety distance."""
+    xy = pos0[:, :2]
+    d = np.linalg.norm(xy[:, None] - xy[None], axis=-1) + np.diag(np.full(len(xy), np.inf))
+    if d.min() < safety_m:
+        raise ConfigError(
+            f"{key}: two agents would start {d.min():.2f} m apart, closer than the safety "
+            f"distance {safety_m:g} m (2 R_safe, Eq. (4.5)); {remedy}"
+        )
 
 
 def build_swarm_mission(sc: SwarmPathScenario) -> SwarmMission:
@@ -161,7 +177,7 @@ def build_swarm_mission(sc: SwarmPathScenario) -> SwarmMission:
     return SwarmMission(
         controllers=controllers,
         path=path,
-        path_speed=sc.path.speed_mps or nm.leader_uxy_max_mps,
+        path_speed=sc.path_speed_mps,
         field=field,
         initial_positions=pos0,
         actuation_edges=edges,
@@ -177,4 +193,7 @@ def build_swarm_mission(sc: SwarmPathScenario) -> SwarmMission:
         enter_ratio=1.0 - sc.recovery.enter_overlap,
         exit_ratio=1.0 - sc.recovery.exit_overlap,
         area_bounds=bounds,
+        safety=SafetyFilter(distance=2 * nm.r_safe_m, du_max=nm.du_max_mps, ts=sc.simulation.ts_s)
+        if sc.safety.filter
+        else None,
     )

@@ -11,7 +11,7 @@ import numpy as np
 
 from mascot.planners.grid_formation import GridLayout
 from mascot.planners.rendezvous import assign_cells, random_start
-from mascot.scenarios.build import area_bounds, build_field, check_path
+from mascot.scenarios.build import area_bounds, build_field, check_path, check_start_separation
 from mascot.scenarios.grid_schema import SwarmGridScenario
 from mascot.simulation.grid_mission import GridMission
 
@@ -19,7 +19,15 @@ __all__ = ["build_grid_mission", "check_grid"]
 
 
 def check_grid(sc: SwarmGridScenario) -> None:
+    """Every check beyond the schema: the path lies in the area, and the grid's agents start
+    at least 2 r_safe apart (the random start is checked by the schema's separation)."""
     check_path(sc)
+    if sc.grid.start == "grid":
+        mission = build_grid_mission(sc)
+        check_start_separation(
+            mission.grid_at_start(), 2 * sc.grid.r_safe_m, "grid.gamma_m",
+            "lower it or start higher (grid.initial_altitude_m)",
+        )  # fmt: skip
 
 
 def build_grid_mission(sc: SwarmGridScenario) -> GridMission:

@@ -24,9 +24,14 @@ from mascot.scenarios.schema import (
     ScenarioBase,
     SinePath,
     _Strict,
+    check_run_length,
+    check_sample_time,
 )
 
-__all__ = ["GridConfig", "SwarmGridScenario"]
+__all__ = ["MAX_GRID_CELLS", "GridConfig", "SwarmGridScenario"]
+
+# More cells than this is refused: memory grows with cells x steps (1,000 cells took 4.9 GB).
+MAX_GRID_CELLS = 100
 
 THREE_BY_THREE = [(i, j) for i in (0, 1, -1) for j in (0, 1, -1)]
 DEFAULT_PATH_SPEED_MPS = 0.3  # see docs/thesis-notes.md: the pursuit lag must stay below gamma
@@ -40,7 +45,9 @@ class GridSimulation(_Strict):
 class GridConfig(_Strict):
     """The formation (Definition 1), the controller (7.27) and how the swarm gets into it."""
 
-    cells: Annotated[list[tuple[int, int]], Field(min_length=1)] = THREE_BY_THREE
+    cells: Annotated[list[tuple[int, int]], Field(min_length=1, max_length=MAX_GRID_CELLS)] = (
+        THREE_BY_THREE
+    )
     kp: Positive = 5.0
     kd: Positive = 5.0
     m_mps: Positive = 1.0
@@ -114,6 +121,8 @@ class SwarmGridScenario(ScenarioBase):
                 f"grid.gamma_m: must be < a footprint's side at the initial altitude "
                 f"({2 * d0:.2f} m), got {g.gamma_m}"
             )
+        check_sample_time(self.simulation.ts_s, g.m_mps, 2 * g.r_safe_m, "grid.m_mps")
+        check_run_length(self.simulation.max_time_s, self.simulation.ts_s, len(g.cells))
         if self.metrics.sample_s < self.simulation.ts_s:
             raise ValueError(
                 f"metrics.sample_s: must be >= simulation.ts_s ({self.simulation.ts_s}), "

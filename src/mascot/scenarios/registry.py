@@ -21,6 +21,7 @@ __all__ = [
     "DEFAULT_STRATEGY",
     "EXPERIMENTS_DIR",
     "SCENARIO_MODELS",
+    "find_scenario",
     "named_scenarios",
     "scenario_model",
 ]
@@ -66,3 +67,19 @@ def scenario_model(data: dict[str, Any]) -> type[BaseModel]:
 def named_scenarios(directory: Path = EXPERIMENTS_DIR) -> dict[str, Path]:
     """Scenario files shipped in experiments/, by name (file stem)."""
     return {p.stem: p for p in sorted(directory.glob("*.toml"))}
+
+
+def find_scenario(name_or_path: str | Path) -> Path:
+    """The file a command-line scenario argument means: an existing path, else the shipped
+    scenario of that name (`mascot list`); a path that does not exist is returned as given
+    (reading it reports it missing)."""
+    path = Path(name_or_path)
+    if path.exists() or path.suffix == ".toml" or len(path.parts) > 1:
+        return path
+    shipped = named_scenarios()
+    if str(name_or_path) in shipped:
+        return shipped[str(name_or_path)]
+    raise ConfigError(
+        f"scenario {str(name_or_path)!r}: no such file and no shipped scenario of that name "
+        f"(`mascot list` shows them)"
+    )

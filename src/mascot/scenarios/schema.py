@@ -8,9 +8,12 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 __all__ = [
+    "MAX_AGENT_STEPS",
+    "MAX_STEPS",
     "AltitudeConfig",
     "AreaConfig",
     "BandwidthConfig",
@@ -24,6 +27,7 @@ __all__ = [
     "PathConfig",
     "RecoveryConfig",
     "RoadPath",
+    "SafetyConfig",
     "ScenarioBase",
     "SemicirclePath",
     "SimulationConfig",
@@ -34,6 +38,36 @@ __all__ = [
 
 Positive = Annotated[float, Field(gt=0)]
 NonNegative = Annotated[float, Field(ge=0)]
+
+# A swarm run keeps its whole trace in memory: at most this many control steps, and this many
+# agent-steps (steps x agents), about 3 GB of trace (docs/scenarios.md).
+MAX_STEPS = 2_000_000
+MAX_AGENT_STEPS = 20_000_000
+
+
+def check_run_length(max_time_s: float, ts_s: float, n_agents: int) -> None:
+    """ValueError naming `simulation.max_time_s` if the run would not fit the trace caps."""
+    steps = max_time_s / ts_s
+    limit = min(MAX_STEPS, MAX_AGENT_STEPS / n_agents)
+    if steps > limit:
+        raise ValueError(
+            f"simulation.max_time_s: {max_time_s:g} s at simulation.ts_s = {ts_s:g} s is "
+            f"{steps:.3g} steps of {n_agents} agents; a run keeps its trace in memory and may "
+            f"have at most {limit:,.0f} steps here (max_time_s <= {limit * ts_s:,.0f} s)"
+        )
+
+
+def check_sample_time(ts_s: float, speed_mps: float, safety_m: float, speed_key: str) -> None:
+    """ValueError naming `simulation.ts_s` if two agents at `speed_mps` per axis could close
+    in by the safety distance within one step (and so pass each other between samples)."""
+    closing = 2 * np.sqrt(2) * speed_mps * ts_s
+    if closing >= safety_m:
+        raise ValueError(
+            f"simulation.ts_s: at {ts_s:g} s two agents at {speed_key} = {speed_mps:g} m/s per "
+            f"axis close in by up to {closing:.2f} m in one step, not below the safety "
+            f"distance {safety_m:g} m (they could pass each other between samples); "
+            f"use ts_s < {safety_m / (2 * np.sqrt(2) * speed_mps):.3g} s"
+        )
 
 
 class _Strict(BaseModel):
@@ -224,6 +258,13 @@ class RecoveryConfig(_Strict):
         return self
 
 
+class SafetyConfig(_Strict):
+    """The safety filter of `controllers.safety_filter` (beyond the thesis): every agent's
+    command is limited so the agents always keep 2 R_safe apart, Eq. (4.5)."""
+
+    filter: bool = True
+
+
 class MetricsConfig(_Strict):
     transient_s: NonNegative = 60.0
 
@@ -255,10 +296,33 @@ class SwarmPathScenario(ScenarioBase):
     path: PathConfig = SinePath()
     nmpc: NmpcConfig = NmpcConfig()
     recovery: RecoveryConfig = RecoveryConfig()
+    safety: SafetyConfig = SafetyConfig()
     metrics: MetricsConfig = MetricsConfig()
     output: OutputConfig = OutputConfig()
 
+    @property
+    def path_speed_mps(self) -> float:
+        """Speed of the leader's reference along the path (default: its speed limit)."""
+        return self.path.speed_mps or self.nmpc.leader_uxy_max_mps
+
     @model_validator(mode="after")
-    def _altitude_start(self) -> SwarmPathScenario:
+    def _physical(self) -> SwarmPathScenario:
+        nm = self.nmpc
         self.altitude.check_start(self.swarm.initial_altitude_m, "swarm.initial_altitude_m")
+        if nm.leader_uxy_max_mps > nm.follower_uxy_max_mps:
+            raise ValueError(
+                f"nmpc.leader_uxy_max_mps: must be <= nmpc.follower_uxy_max_mps "
+                f"({nm.follower_uxy_max_mps:g}): followers slower than the leader cannot keep "
+                f"their overlap with it, got {nm.leader_uxy_max_mps:g}"
+            )
+        if self.path_speed_mps > nm.leader_uxy_max_mps:
+            raise ValueError(
+                f"path.speed_mps: must be <= nmpc.leader_uxy_max_mps ({nm.leader_uxy_max_mps:g})"
+                f": the leader cannot keep up with a faster reference, got {self.path_speed_mps:g}"
+            )
+        check_sample_time(
+            self.simulation.ts_s, nm.follower_uxy_max_mps, 2 * nm.r_safe_m,
+            "nmpc.follower_uxy_max_mps",
+        )  # fmt: skip
+        check_run_length(self.simulation.max_time_s, self.simulation.ts_s, self.swarm.n_agents)
         return self

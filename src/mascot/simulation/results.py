@@ -65,6 +65,7 @@ class SwarmResult(SwarmTrace):
     path_ref : (T+1, 2) m, the leader's reference point on the path
     solve_ms : (T, N) ms, wall time of each agent's NMPC solve (not deterministic)
     solver_failed : (T, N) bool, solve failed and the shifted previous plan was applied
+    safety_active : (T, N) bool, the safety filter changed the agent's command at step k
     path_xy : (M, 2) m, the predefined path sampled densely (for plots)
     area_bounds : (4,) m, (xmin, ymin, xmax, ymax) of the target area
     bandwidth_grid : (ny, nx) kbit/s, bandwidth at the grid nodes (for plots)
@@ -83,6 +84,7 @@ class SwarmResult(SwarmTrace):
     path_ref: np.ndarray
     solve_ms: np.ndarray
     solver_failed: np.ndarray
+    safety_active: np.ndarray
     path_xy: np.ndarray
     area_bounds: np.ndarray
     bandwidth_grid: np.ndarray

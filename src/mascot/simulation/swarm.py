@@ -3,8 +3,10 @@
 Each sample, every agent measures the bandwidth below it (-> its reference altitude, Eq. (4.19)),
 the swarm state (tracking / recovery, Sec. 4.3) is updated from the actuation-graph neighbours'
 footprints, and every agent solves its own NMPC with the other agents' predictions broadcast at
-the previous sample (a synchronous, Jacobi-type distributed scheme). The inputs are applied to
-the single integrators (4.1) and the new predictions are broadcast.
+the previous sample (a synchronous, Jacobi-type distributed scheme). Each agent's command then
+passes its safety filter (`controllers.safety_filter`, against the others' current positions
+and last inputs), which makes (4.5) hold; the inputs are applied to the single integrators
+(4.1) and the new predictions are broadcast.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mascot.controllers.coverage_nmpc import CoverageNmpc
+from mascot.controllers.safety_filter import SafetyFilter
 from mascot.environment.bandwidth import BandwidthField, reference_altitude
 from mascot.models.uav import single_integrator_step
 from mascot.planners.paths import ArcLengthPath
@@ -60,6 +63,7 @@ class SwarmMission:
     enter_ratio: float
     exit_ratio: float
     area_bounds: tuple[float, float, float, float]
+    safety: SafetyFilter | None = None  # every agent's filter; None flies the thesis' design
     goal_tolerance: float = 1.0  # m, leader distance to the path's end that completes it
 
     def _z_ref(self, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -88,7 +92,9 @@ class SwarmMission:
         plans = np.repeat(pos[:, None, :], n_p + 1, axis=1)  # (N, Np+1, 3): s(t+1..t+Np+1)
         others_idx = [np.array([j for j in range(n) if j != i]) for i in range(n)]
         sigma, recovery = 0.0, False
+        u_last = np.zeros((n, 3))  # inputs applied at the previous sample (agents start at rest)
         positions, inputs, z_refs, bws, rec, refs, solve_ms, failed = [], [], [], [], [], [], [], []
+        filtered = []
         b, z_ref = self._z_ref(pos)
         positions.append(pos.copy())
         z_refs.append(z_ref)
@@ -126,10 +132,21 @@ class SwarmMission:
                 t0 = time.perf_counter()
                 u[i], ok[i] = ctrl.compute(p)
                 ms[i] = (time.perf_counter() - t0) * 1e3
+            active = np.zeros(n, dtype=bool)
+            if self.safety is not None:
+                # Every agent filters against the others' positions and last inputs, not
+                # their new commands (decided at the same time).
+                for i, ctrl in enumerate(self.controllers):
+                    j = others_idx[i]
+                    u[i, :2], active[i] = self.safety.filter(
+                        pos[i, :2], u_last[i, :2], u[i, :2], pos[j, :2], u_last[j, :2]
+                    )
+                    ctrl.applied(u[i])
             new_plans = np.stack(
                 [c.predicted_states(pos[i], n_p + 1) for i, c in enumerate(self.controllers)]
             )
             pos = single_integrator_step(pos, u, ts=self.ts)
+            u_last = u
             plans = new_plans
             if not recovery:  # the leader holds its path progress in recovery (J_1,S)
                 sigma = min(sigma + self.path_speed * self.ts, self.path.length)
@@ -142,6 +159,7 @@ class SwarmMission:
             refs.append(self.path.point(sigma))
             solve_ms.append(ms)
             failed.append(~ok)
+            filtered.append(active)
             if progress is not None and (k + 1) % report_every == 0:
                 progress((k + 1) * self.ts, self.max_time)
             at_end = sigma >= self.path.length
@@ -159,6 +177,7 @@ class SwarmMission:
             path_ref=np.array(refs),
             solve_ms=np.array(solve_ms).reshape(-1, n),
             solver_failed=np.array(failed, dtype=bool).reshape(-1, n),
+            safety_active=np.array(filtered, dtype=bool).reshape(-1, n),
             path_xy=self.path.xy[np.linspace(0, len(self.path.xy) - 1, 1000).astype(int)],
             area_bounds=np.array(self.area_bounds, dtype=float),
             bandwidth_grid=self.field.values,

@@ -1,0 +1,341 @@
+"""Bad input, every command and every scenario kind: one table of cases.
+
+Each case must exit 2 with exactly one line on stderr that starts with "error:" and names the
+key or argument (the case's words), print no traceback and nothing on stdout, and write
+nothing: the working folder holds exactly what the case put there before. Scenario cases run
+through `mascot validate` as well as `mascot run` (or `compare`): both must refuse them.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+from mascot.scenarios.registry import EXPERIMENTS_DIR
+
+BROKEN_TOML = 'name = "unterminated\n[simulation\nts_s = 0.1\n'
+DUPLICATE_LABELS = """kind = "comparison"
+[[runs]]
+label = "grid"
+scenario = "{ch7}"
+[[runs]]
+label = "grid"
+scenario = "{ch7}"
+set = ["grid.gamma_m=1.5"]
+"""
+SLUG_CLASH = DUPLICATE_LABELS.replace('label = "grid"\nscenario', 'label = "Grid!"\nscenario', 1)
+ONE_RUN = 'kind = "comparison"\n[[runs]]\nlabel = "a"\nscenario = "{ch7}"\n'
+NOT_THE_SAME = DUPLICATE_LABELS.replace('label = "grid"\nscenario', 'label = "b"\nscenario', 1)
+NOT_THE_SAME = NOT_THE_SAME.replace('set = ["grid.gamma_m=1.5"]', 'set = ["path.amplitude_m=10"]')
+MISSING_RUN = (
+    'kind = "comparison"\n'
+    + '[[runs]]\nlabel = "{}"\nscenario = "nope.toml"\n'.format("a")
+    + ONE_RUN.split("\n", 1)[1].replace('"a"', '"b"')
+)
+
+
+@dataclass(frozen=True)
+class Case:
+    commands: tuple[str, ...]  # "run", "validate", "compare", or a raw command line
+    target: object = None  # shipped name, "missing", "dir", or (file name, content)
+    sets: tuple[str, ...] = ()
+    args: tuple[str, ...] = ()  # extra arguments (run/compare/raw commands only)
+    words: tuple[str, ...] = ()  # what the error line must name
+
+
+SCEN = ("run", "validate")
+CH4, CH7, CH8 = "ch4_sine_n5", "ch7_grid_n9", "ch8_example1_day"
+CMP = "ch7_vs_ch4_n9"
+
+CASES = {
+    # ---- files and names
+    "missing-file": Case(SCEN, "missing", words=("missing.toml", "not found")),
+    "unknown-name": Case(SCEN, "ch4_nope", words=("ch4_nope", "mascot list")),
+    "directory": Case(SCEN, "dir", words=("is a directory",)),
+    "binary-file": Case(SCEN, ("blob.toml", b"\xff\xfe\x00\x81binary"), words=("not UTF-8",)),
+    "invalid-toml": Case(SCEN, ("broken.toml", BROKEN_TOML), words=("broken.toml", "invalid TOML")),
+    "empty-file": Case(SCEN, ("empty.toml", ""), words=("kind", "missing")),
+    "no-kind": Case(
+        SCEN, ("nokind.toml", 'name = "x"\n[swarm]\nn_agents = 3\n'), words=("kind", "missing")
+    ),  # fmt: skip
+    "unknown-kind-file": Case(SCEN, ("k.toml", 'kind = "drone_show"\n'), words=("drone_show",)),
+    "comparison-to-run": Case(("run",), CMP, words=("mascot compare",)),
+    # ---- ch. 4 keys and types
+    "unknown-key": Case(SCEN, CH4, ("nmpc.npp=3",), words=("nmpc.npp", "unknown key")),
+    "unknown-nested-key": Case(
+        SCEN,
+        CH4,
+        ("nmpc.weights.leader_tracking.w_q=1",),
+        words=("nmpc.weights.leader_tracking.w_q",),
+    ),  # fmt: skip
+    "type-quoted": Case(SCEN, CH4, ('swarm.n_agents="six"',), words=("swarm.n_agents", "six")),
+    "type-bare-word": Case(SCEN, CH4, ("swarm.n_agents=six",), words=("swarm.n_agents",)),
+    "float-for-count": Case(SCEN, CH4, ("swarm.n_agents=5.0",), words=("swarm.n_agents",)),
+    "bool-for-count": Case(SCEN, CH4, ("nmpc.nc=true",), words=("nmpc.nc", "not a number")),
+    "bool-for-float": Case(SCEN, CH4, ("simulation.ts_s=false",), words=("simulation.ts_s",)),
+    "int-for-bool": Case(SCEN, CH4, ("output.plots=1",), words=("output.plots",)),
+    "number-for-string": Case(SCEN, CH4, ("name=3",), words=("name",)),
+    "date-for-seed": Case(SCEN, CH4, ("seed=1979-05-27",), words=("seed",)),
+    "infinite-time": Case(
+        SCEN, CH4, ("simulation.max_time_s=inf",), words=("simulation.max_time_s", "finite")
+    ),  # fmt: skip
+    "nan-weight": Case(
+        SCEN,
+        CH4,
+        ("nmpc.weights.leader_tracking.w_p=nan",),
+        words=("nmpc.weights.leader_tracking.w_p", "finite"),
+    ),  # fmt: skip
+    "nan-in-waypoints": Case(
+        SCEN,
+        CH4,
+        ('path.kind="road"', "path.waypoints_m=[[0,0],[nan,1]]"),
+        words=("path.waypoints_m",),
+    ),  # fmt: skip
+    "np-zero": Case(SCEN, CH4, ("nmpc.np=0",), words=("nmpc.np",)),
+    "nc-above-np": Case(SCEN, CH4, ("nmpc.nc=7",), words=("nmpc.nc", "np (5)", "got 7")),
+    "z-min-above-max": Case(SCEN, CH4, ("altitude.z_min_m=12",), words=("altitude.z_min_m",)),
+    "aperture-180": Case(SCEN, CH4, ("camera.aperture_deg=180",), words=("camera.aperture_deg",)),
+    "one-nmpc-agent": Case(SCEN, CH4, ("swarm.n_agents=1",), words=("swarm.n_agents",)),
+    "path-leaves-area": Case(SCEN, CH4, ("area.width_m=50",), words=("path", "area.width_m")),
+    "ts-zero": Case(SCEN, CH4, ("simulation.ts_s=0",), words=("simulation.ts_s",)),
+    "unknown-path-kind": Case(SCEN, CH4, ('path.kind="zigzag"',), words=("path.kind", "zigzag")),
+    "unknown-backend": Case(SCEN, CH4, ('nmpc.backend="acados2"',), words=("nmpc.backend",)),
+    "unknown-strategy": Case(SCEN, CH4, ('strategy="voronoi"',), words=("strategy", "voronoi")),
+    "negative-seed": Case(SCEN, CH4, ("seed=-1",), words=("seed",)),
+    "two-errors-at-once": Case(
+        SCEN, CH4, ("nmpc.np=0", "camera.aperture_deg=0"), words=("nmpc.np", "camera.aperture_deg")
+    ),  # fmt: skip
+    # ---- ch. 4 physics
+    "leader-faster-than-followers": Case(
+        SCEN, CH4, ("nmpc.leader_uxy_max_mps=1.2",), words=("nmpc.leader_uxy_max_mps", "follower")
+    ),  # fmt: skip
+    "path-faster-than-leader": Case(
+        SCEN, CH4, ("path.speed_mps=0.9",), words=("path.speed_mps", "keep up")
+    ),  # fmt: skip
+    "step-beyond-safety": Case(
+        SCEN, CH4, ("simulation.ts_s=2",), words=("simulation.ts_s", "safety distance")
+    ),  # fmt: skip
+    "start-inside-safety": Case(
+        SCEN,
+        CH4,
+        ("swarm.initial_spacing_m=3",),
+        words=("swarm.initial_spacing_m", "safety distance"),
+    ),  # fmt: skip
+    "crowded-start": Case(SCEN, CH4, ("swarm.n_agents=20",), words=("swarm.initial_spacing_m",)),
+    "trace-too-long": Case(
+        SCEN, CH4, ("simulation.max_time_s=1e9",), words=("simulation.max_time_s", "steps")
+    ),  # fmt: skip
+    # ---- --set syntax
+    "set-without-equals": Case(SCEN, CH4, ("nmpc",), words=("--set", "KEY=VALUE")),
+    "set-empty-key": Case(SCEN, CH4, ("=3",), words=("--set", "KEY=VALUE")),
+    "set-empty-key-part": Case(SCEN, CH4, ("nmpc..np=3",), words=("--set", "nmpc..np")),
+    "set-into-a-value": Case(SCEN, CH4, ("simulation.ts_s.x=1",), words=("simulation.ts_s",)),
+    # ---- ch. 7 grid
+    "grid-not-admissible": Case(
+        SCEN, CH7, ("grid.cells=[[0,0],[1,1]]",), words=("grid.cells", "Definition 1")
+    ),  # fmt: skip
+    "grid-duplicate-cell": Case(
+        SCEN, CH7, ("grid.cells=[[0,0],[0,1],[0,1]]",), words=("grid.cells", "twice")
+    ),  # fmt: skip
+    "grid-too-many-cells": Case(
+        SCEN,
+        CH7,
+        ("grid.cells=[" + ",".join(f"[0,{j}]" for j in range(101)) + "]",),
+        words=("grid.cells", "100"),
+    ),  # fmt: skip
+    "grid-gamma-too-big": Case(SCEN, CH7, ("grid.gamma_m=13",), words=("grid.gamma_m",)),
+    "grid-start-inside-safety": Case(
+        SCEN, CH7, ("grid.gamma_m=9",), words=("grid.gamma_m", "safety distance")
+    ),  # fmt: skip
+    "grid-path-faster-than-m": Case(
+        SCEN, CH7, ("path.speed_mps=1.2",), words=("path.speed_mps", "grid.m_mps")
+    ),  # fmt: skip
+    "grid-rendezvous-speed": Case(
+        SCEN, CH7, ("grid.rendezvous_speed_mps=1.5",), words=("grid.rendezvous_speed_mps",)
+    ),  # fmt: skip
+    "grid-step-beyond-safety": Case(
+        SCEN,
+        CH7,
+        ("simulation.ts_s=1.5", "metrics.sample_s=1.5"),
+        words=("simulation.ts_s", "safety distance"),
+    ),  # fmt: skip
+    "grid-random-start-too-close": Case(
+        SCEN,
+        CH7,
+        ('grid.start="random"', "grid.start_min_separation_m=4"),
+        words=("grid.start_min_separation_m",),
+    ),  # fmt: skip
+    "grid-kp-infinite": Case(SCEN, CH7, ("grid.kp=inf",), words=("grid.kp", "finite")),
+    "grid-altitude-outside": Case(
+        SCEN, CH7, ("grid.initial_altitude_m=20",), words=("grid.initial_altitude_m",)
+    ),  # fmt: skip
+    "grid-trace-too-long": Case(
+        SCEN, CH7, ("simulation.max_time_s=1e7",), words=("simulation.max_time_s",)
+    ),  # fmt: skip
+    # ---- ch. 8 microgrid
+    "mg-dt-above-duration": Case(
+        SCEN,
+        CH8,
+        ("simulation.dt_s=100", "simulation.duration_s=10"),
+        words=("simulation.dt_s", "simulation.duration_s"),
+    ),  # fmt: skip
+    "mg-soc-above-one": Case(
+        SCEN, CH8, ("grid.batteries.soc0=[1.2,0.5,0.7,0.8,0.6]",), words=("grid.batteries.soc0",)
+    ),  # fmt: skip
+    "mg-soc-length": Case(
+        SCEN, CH8, ("grid.batteries.soc0=[0.5,0.5]",), words=("grid.batteries.soc0",)
+    ),  # fmt: skip
+    "mg-gain-too-big": Case(SCEN, CH8, ("consensus.gain=0.9",), words=("consensus.gain", "8.4")),
+    "mg-ring-of-two": Case(
+        SCEN,
+        CH8,
+        (
+            'consensus.graph="ring"',
+            "grid.batteries.capacity_ah=[1,2]",
+            "grid.batteries.soc0=[0.5,0.6]",
+        ),
+        words=("consensus.graph",),
+    ),  # fmt: skip
+    "mg-custom-edge": Case(
+        SCEN,
+        CH8,
+        ('consensus.graph="custom"', "consensus.edges=[[0,9]]"),
+        words=("consensus.edges",),
+    ),  # fmt: skip
+    "mg-file-without-path": Case(SCEN, CH8, ('profiles.source="file"',), words=("profiles.file",)),
+    "mg-file-missing": Case(
+        SCEN, CH8, ('profiles.source="file"', 'profiles.file="nope.csv"'), words=("profiles.file",)
+    ),  # fmt: skip
+    "mg-unknown-plant": Case(SCEN, CH8, ('simulation.plant="dc"',), words=("simulation.plant",)),
+    "mg-duration-infinite": Case(
+        SCEN, CH8, ("simulation.duration_s=inf",), words=("simulation.duration_s",)
+    ),  # fmt: skip
+    "mg-unstable-pi": Case(
+        SCEN, "ch8_example3_converter", ("converter.ki=4000",), words=("converter",)
+    ),  # fmt: skip
+    "mg-sources-not-built-in": Case(
+        SCEN, CH8, ('grid.sources.names=["a","b","c"]',), words=("grid.sources.names",)
+    ),  # fmt: skip
+    "mg-animate": Case(("run",), CH8, args=("--animate",), words=("--animate",)),
+    # ---- comparisons
+    "cmp-duplicate-labels": Case(
+        ("compare", "validate"), ("dup.toml", DUPLICATE_LABELS), words=("label", "grid")
+    ),  # fmt: skip
+    "cmp-label-slug-clash": Case(
+        ("compare", "validate"), ("clash.toml", SLUG_CLASH), words=("label", "same run folder")
+    ),  # fmt: skip
+    "cmp-one-run": Case(("compare", "validate"), ("one.toml", ONE_RUN), words=("runs",)),
+    "cmp-not-the-same": Case(
+        ("compare", "validate"), ("same.toml", NOT_THE_SAME), words=("same", "path")
+    ),  # fmt: skip
+    "cmp-missing-scenario": Case(
+        ("compare", "validate"), ("m.toml", MISSING_RUN), words=("runs[0]", "nope.toml")
+    ),  # fmt: skip
+    "cmp-set-nowhere": Case(
+        ("compare", "validate"),
+        CMP,
+        ("batteries.gain=1",),
+        words=("--set batteries.gain", "no run"),
+    ),  # fmt: skip
+    "cmp-bad-run-key": Case(
+        ("compare", "validate"), CMP, ("grid.gamma_m=-1",), words=("grid.gamma_m",)
+    ),  # fmt: skip
+    "cmp-not-a-comparison": Case(("compare",), CH4, words=("not a comparison file",)),
+    # ---- output folders (checked before the simulation)
+    "out-is-a-file": Case(("run",), CH4, args=("--out", "f.txt"), words=("--out", "is a file")),
+    "out-under-a-file": Case(("run",), CH4, args=("--out", "f.txt/run"), words=("lies under",)),
+    "out-unwritable": Case(("run",), CH4, args=("--out", "/proc/mascot"), words=("cannot write",)),
+    "out-user-folder": Case(("run",), CH4, args=("--out", "mine"), words=("did not write",)),
+    "out-cwd": Case(("run",), CH4, args=("--out", ".", "--overwrite"), words=("never replaces",)),
+    "out-parent": Case(
+        ("run",), CH4, args=("--out", "..", "--overwrite"), words=("never replaces",)
+    ),  # fmt: skip
+    "cmp-out-user-folder": Case(
+        ("compare",), CMP, args=("--out", "mine"), words=("did not write",)
+    ),  # fmt: skip
+    # ---- other commands and usage errors
+    "reproduce-unknown": Case(("reproduce ch99",), words=("study", "ch99", "ch4")),
+    "reproduce-out-file": Case(("reproduce ch8 --out f.txt",), words=("--out", "is a file")),
+    "reproduce-user-folder": Case(("reproduce ch8 --out mine",), words=("did not write",)),
+    "reproduce-jobs-zero": Case(("reproduce ch8 --jobs 0",), words=("--jobs",)),
+    "reproduce-docs-missing": Case(("reproduce ch8 --docs nodocs --out rep",), words=("--docs",)),
+    "run-unknown-option": Case(("run ch4_sine_n5 --frobnicate",), words=("--frobnicate",)),
+    "run-no-scenario": Case(("run",), words=("scenario",)),
+    "validate-no-scenario": Case(("validate",), words=("scenario",)),
+    "list-extra-argument": Case(("list extra",), words=("extra",)),
+    "bench-unknown-option": Case(("bench --fast",), words=("--fast",)),
+    "unknown-command": Case(("fly ch4_sine_n5",), words=("fly",)),
+}
+
+
+def _prepare(tmp_path: Path, target) -> str | None:
+    """Create what the case needs in tmp_path; return the scenario argument."""
+    (tmp_path / "f.txt").write_text("a file")
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "thesis.pdf").write_bytes(b"%PDF")
+    if target is None:
+        return None
+    if target == "missing":
+        return "missing.toml"
+    if target == "dir":
+        (tmp_path / "folder.toml").mkdir()
+        return "folder.toml"
+    if isinstance(target, tuple):
+        name, content = target
+        path = tmp_path / name
+        if isinstance(content, bytes):
+            path.write_bytes(content)
+        else:
+            path.write_text(content.format(ch7=EXPERIMENTS_DIR / "ch7_grid_n9.toml"))
+        return name
+    return target
+
+
+def _argv(command: str, scenario: str | None, case: Case) -> list[str]:
+    if scenario is None:
+        return command.split()  # a raw command line
+    sets = [a for item in case.sets for a in ("--set", item)]
+    if command == "validate":
+        return ["validate", scenario, *sets]
+    if command in ("run", "compare"):
+        out = [] if "--out" in case.args else ["--out", "out"]
+        return [command, scenario, *out, "--quiet", *sets, *case.args]
+    raise AssertionError(f"unknown command {command!r}")
+
+
+def _tree(folder: Path) -> set[str]:
+    return {p.relative_to(folder).as_posix() for p in folder.rglob("*")}
+
+
+PARAMS = [
+    pytest.param(case, command, id=f"{name}[{command.split()[0]}]")
+    for name, case in CASES.items()
+    for command in case.commands
+]
+
+
+def test_the_corpus_is_large_and_covers_every_command_and_kind():
+    commands = {c.split()[0] for case in CASES.values() for c in case.commands}
+    assert {"run", "validate", "compare", "reproduce", "list", "bench"} <= commands
+    kinds = {case.target for case in CASES.values()}
+    assert {CH4, CH7, CH8, CMP} <= kinds
+    assert len(CASES) >= 60
+
+
+@pytest.mark.parametrize(("case", "command"), PARAMS)
+def test_bad_input_is_one_line_exit_2_and_writes_nothing(mascot, tmp_path, case, command):
+    scenario = _prepare(tmp_path, case.target)
+    before = _tree(tmp_path)
+    proc = mascot(*_argv(command, scenario, case), cwd=tmp_path)
+    assert "Traceback" not in proc.stderr + proc.stdout, proc.stderr
+    assert proc.returncode == 2, (proc.returncode, proc.stdout, proc.stderr)
+    assert proc.stdout.strip() == ""
+    line = proc.stderr.strip()
+    assert "\n" not in line and line.startswith("error:"), line
+    for word in case.words:
+        assert word in line, f"{word!r} not named in: {line}"
+    assert _tree(tmp_path) == before, f"written: {_tree(tmp_path) - before}"
+    assert os.access(tmp_path, os.W_OK)
