@@ -455,3 +455,19 @@ def test_override_floats_round_trip(x):
 )
 def test_override_quoted_strings_round_trip(s):
     assert apply_overrides({}, [f'v="{s}"'])["v"] == s
+
+
+def test_the_first_microgrid_run_says_it_compiles(mascot_argv, cli_env, tmp_path):
+    """With an empty numba cache the run warns that it compiles the loop once; the second
+    run, with the loop cached, says nothing of it."""
+    env = {**cli_env, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
+    argv = mascot_argv(
+        "run", "ch8_example1_day", "--no-plots", "--set", "simulation.duration_s=60",
+        "--out", tmp_path / "mg",
+    )  # fmt: skip
+    first = subprocess.run(argv, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert first.returncode == 0, first.stderr
+    assert "compiling it once" in first.stderr
+    again = subprocess.run(argv, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr
+    assert "compiling" not in again.stderr

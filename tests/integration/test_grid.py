@@ -82,6 +82,20 @@ def test_any_admissible_grid_runs():
     assert out.metrics["n_agents"] == 7 and out.metrics["coverage_gap_time_s"] == 0
 
 
+def test_a_one_cell_grid_is_a_valid_dull_swarm(mascot, tmp_path):
+    """The leader alone: it flies its path; with no pair of agents there is no distance
+    (null) and no gap; the plots are drawn."""
+    proc = mascot("run", GRID, "--out", tmp_path / "one", "--quiet",
+                  "--set", "grid.cells=[[0,0]]", "--set", "simulation.max_time_s=20",
+                  cwd=tmp_path)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    m = json.loads((tmp_path / "one" / "metrics.json").read_text())
+    assert m["n_agents"] == 1 and m["min_distance_m"] is None
+    assert m["coverage_gap_time_s"] == 0 and m["circularity_min"] > 0
+    assert m["leader_path_error_max_m"] < PATH_TOL_M
+    assert (tmp_path / "one" / "coverage_trajectories.png").is_file()
+
+
 def test_grid_beats_ch4_on_the_same_ground(mascot, tmp_path):
     """Figs. 7.4.5 and 7.4.6 over the thesis' 200 s: larger area, higher mean circularity."""
     out = tmp_path / "cmp"
@@ -98,13 +112,17 @@ def test_grid_beats_ch4_on_the_same_ground(mascot, tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     table = json.loads((out / "comparison.json").read_text())
-    grid, nmpc = table["grid (ch. 7)"], table["NMPC (ch. 4)"]
-    assert grid["covered_area_m2"] > nmpc["covered_area_m2"]
-    assert grid["circularity_mean"] > nmpc["circularity_mean"]
+    nmpc = table["NMPC (ch. 4)"]
+    for label in ("grid (ch. 7)", "grid, thesis corner rule"):  # our corner rule and the thesis'
+        grid = table[label]
+        assert grid["covered_area_in_target_m2"] > nmpc["covered_area_in_target_m2"]
+        assert grid["circularity_mean"] > nmpc["circularity_mean"]
     for name in ("coverage_comparison.png", "circularity_comparison.png", "report.md"):
         assert (out / name).is_file()
     assert (out / "grid_ch_7" / "metrics.json").is_file()
+    assert (out / "grid_thesis_corner_rule" / "metrics.json").is_file()
     assert (out / "nmpc_ch_4" / "trace.npz").is_file()
+    assert "covered_area_in_target_m2" in (out / "report.md").read_text()
 
 
 def test_comparison_overrides_go_to_the_runs_that_have_the_key():

@@ -34,6 +34,7 @@ __all__ = [
     "Reproduction",
     "Run",
     "doc_blocks",
+    "over_seeds",
     "reproduce_study",
     "stat",
     "update_doc_blocks",
@@ -110,6 +111,13 @@ class Reproduction:
     summarise: Callable[[dict[str, dict], Path], dict]
     render: Callable[[dict], dict[str, str]]  # block name -> markdown, from the summary alone
     figures: tuple[str, ...] = ()  # PNG files `summarise` writes, linked from report.md
+
+
+def over_seeds(results: dict[str, dict], prefix: str, key: str) -> list:
+    """`key` of every run labelled `<prefix>_seed<k>`, in order of k."""
+    labels = sorted((k for k in results if k.rsplit("_seed", 1)[0] == prefix),
+                    key=lambda k: int(k.rsplit("seed", 1)[1]))  # fmt: skip
+    return [results[k][key] for k in labels]
 
 
 def stat(values: list[float], digits: int = 2) -> str:

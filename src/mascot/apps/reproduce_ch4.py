@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from mascot.apps.reproduce import Reproduction, Run
+from mascot.apps.reproduce import Reproduction, Run, over_seeds
 
 __all__ = ["BACKENDS", "CH4", "ch4_runs", "ch4_summary", "render_ch4"]
 
@@ -84,9 +84,7 @@ def ch4_summary(results: dict[str, dict], out_dir: Path) -> dict:
     from mascot.plots.coverage import plot_ch4_summary
 
     def series(prefix: str, key: str) -> list[float]:
-        labels = sorted((k for k in results if k.rsplit("_seed", 1)[0] == prefix),
-                        key=lambda k: int(k.rsplit("seed", 1)[1]))  # fmt: skip
-        return [results[k][key] for k in labels]
+        return over_seeds(results, prefix, key)
 
     area, norm, eta, eta_off = {}, {}, {}, {}
     for p in PATHS:

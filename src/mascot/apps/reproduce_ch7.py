@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mascot.apps.reproduce import Reproduction, Run, stat
+from mascot.apps.reproduce import Reproduction, Run, over_seeds, stat
 from mascot.scenarios.comparison_schema import ComparisonFile
 from mascot.scenarios.loading import read_toml, validate
 from mascot.scenarios.registry import EXPERIMENTS_DIR
@@ -49,39 +49,32 @@ def ch7_runs(*, quick: bool = False) -> list[Run]:
     return runs
 
 
-def _values(results: dict[str, dict], prefix: str, key: str) -> list:
-    labels = sorted((k for k in results if k.rsplit("_seed", 1)[0] == prefix),
-                    key=lambda k: int(k.rsplit("seed", 1)[1]))  # fmt: skip
-    return [results[k][key] for k in labels]
-
-
 def ch7_summary(results: dict[str, dict], out_dir: Path) -> dict:
     """The study's numbers, and Figs. 7.4.5/7.4.6 from the seed-0 comparison runs."""
     from mascot.apps.compare import comparison_figures
     from mascot.apps.pipeline import read_run
 
     m = results["mission"]
+    corner_keys = {
+        "gap_time_s": "coverage_gap_time_s",
+        "area_in_target_m2": "covered_area_in_target_m2",
+        "circularity_mean": "circularity_mean",
+    }
     corner = {
         rule: {
             f"{v:.1f}": {
-                "predicted_lag_m": _values(results, f"{rule}_v{v:.1f}", "predicted_pursuit_lag_m")[
-                    0
-                ],
-                "gap_time_s": _values(results, f"{rule}_v{v:.1f}", "coverage_gap_time_s"),
-                "area_in_target_m2": _values(
-                    results, f"{rule}_v{v:.1f}", "covered_area_in_target_m2"
-                ),
-                "circularity_mean": _values(results, f"{rule}_v{v:.1f}", "circularity_mean"),
+                "predicted_lag_m": results[f"{rule}_v{v:.1f}_seed0"]["predicted_pursuit_lag_m"],
+                **{k: over_seeds(results, f"{rule}_v{v:.1f}", m) for k, m in corner_keys.items()},
             }
             for v in SPEEDS
         }
         for rule in RULES
     }
-    rv = _values(results, "rendezvous", "rendezvous")
+    rv = over_seeds(results, "rendezvous", "rendezvous")
     strategies = {}
     for label, name, _, _ in _comparison_runs():
         strategies[label] = {
-            key: _values(results, name, key)
+            key: over_seeds(results, name, key)
             for key in ("covered_area_in_target_m2", "covered_area_m2", "circularity_mean",
                         "coverage_gap_time_s", "mission_time_s", "min_distance_m")
         }  # fmt: skip

@@ -24,7 +24,7 @@ def plot_coverage_comparison(
 ) -> Figure:
     """The area each run covered, as filled outlines over the shared path and the target
     area (black); the legend gives the area inside the target and in all; Fig. 7.4.5."""
-    fig = Figure(figsize=(9.0, 6.0), layout="constrained")
+    fig = Figure(figsize=(9.0, 7.0), layout="constrained")
     ax = fig.add_subplot()
     ax.plot(*target.exterior.xy, color="black", linewidth=1.5, label="target area")
     for (label, region), color in zip(covered.items(), _BORDERS, strict=False):
@@ -46,7 +46,7 @@ def plot_coverage_comparison(
     ax.autoscale_view()
     ax.set(aspect="equal", xlabel="x [m]", ylabel="y [m]", title="Covered area")
     ax.grid(alpha=0.3)
-    ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.1), ncols=2, fontsize=9)
+    fig.legend(loc="outside lower center", ncols=2, fontsize=9)
     return fig
 
 
