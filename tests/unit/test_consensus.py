@@ -125,3 +125,19 @@ def test_dispatch_invariants(soc_list, i_load, seed):
     # Sources + batteries + shed = load to rounding (1 nA); in Mode 1 up to the tolerance.
     tol = 1e-3 if mode == MODE_BALANCED else 1e-9
     assert abs(ir.sum() + ib.sum() + shed - i_load) <= tol
+
+
+@settings(max_examples=200, deadline=None)
+@given(socs, st.floats(-40.0, 40.0), st.floats(1e-3, 1.0), st.integers(0, 2**31 - 1))
+def test_admissible_gains_give_the_same_currents(soc_list, i_error, fraction, seed):
+    """(8.12) normalised over the participants: g scales every |I_SoC_i| alike, so it cancels
+    (docs/thesis-notes.md) and `consensus.gain = "auto"` may pick any admissible value."""
+    rng = np.random.default_rng(seed)
+    n = len(soc_list)
+    soc, cap = np.array(soc_list), rng.uniform(0.01, 300.0, n)
+    limit = rng.choice([np.inf, 5.0, 20.0], n)
+    g_max = 1.0 / (n - 1)  # 1/D_max of the complete graph
+    a = battery_currents(soc, cap, complete_graph(n), g_max, i_error, 1.0, 1e-4, limit)
+    b = battery_currents(soc, cap, complete_graph(n), fraction * g_max, i_error, 1.0, 1e-4, limit)
+    assert_allclose(a[0], b[0], rtol=1e-12, atol=1e-12)  # 1 pA
+    assert_allclose(a[1], b[1], rtol=1e-12, atol=1e-12)

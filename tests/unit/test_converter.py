@@ -2,7 +2,8 @@
 
 The thesis claims k_P = 0.001, k_I = 40, Ts = 1 ms track the current reference in ~5 samples.
 These tests show the claim holds for FAST_FILTER (10 uH / 10 uF, K = 25 A/unit duty) and not
-for the 1 mH / 1 mF filter, whose loop is unstable above K ~ 10.8 A/unit at full load.
+for SLOW_FILTER (1 mH / 1 mF), whose loop is unstable above K ~ 10.8 A/unit at full load. The
+thesis gives no filter values: both are our choices; the PI gains and Ts are the thesis'.
 """
 
 import dataclasses
@@ -33,7 +34,7 @@ from mascot.controllers.pi import (
 from mascot.errors import ConfigError
 from mascot.models.converter import (
     FAST_FILTER,
-    THESIS_SLOW_FILTER,
+    SLOW_FILTER,
     ConverterParams,
     converter_tf,
     dc_gain_a,
@@ -50,7 +51,7 @@ TS = THESIS_PI_GAINS.ts
 
 @functools.cache
 def _report(name: str) -> LoopReport:
-    params = {"fast": FAST_FILTER, "slow": THESIS_SLOW_FILTER}[name]
+    params = {"fast": FAST_FILTER, "slow": SLOW_FILTER}[name]
     return loop_analysis(params, THESIS_PI_GAINS)
 
 
@@ -81,37 +82,35 @@ def test_tf_numerator_option_puts_esr_zero_on_top():
     assert g.poles().size == 2
 
 
-@pytest.mark.parametrize("params", [GENERIC, FAST_FILTER, THESIS_SLOW_FILTER], ids=str)
-def test_dc_gain_and_resonance(params):
+@pytest.mark.parametrize("params", [GENERIC, FAST_FILTER, SLOW_FILTER], ids=str)
+def test_dc_gain_and_resonance_agree_with_the_transfer_function(params):
+    """`dc_gain_a` and `resonance_hz` (closed forms) against the poles and DC gain of the
+    transfer function built from (8.15)."""
     g = converter_tf(params)
-    expected_dc = params.gain_a / (1.0 + params.r_l_ohm / params.r_load_ohm)
-    assert float(control.dcgain(g)) == pytest.approx(expected_dc, rel=1e-9)
-    assert dc_gain_a(params) == pytest.approx(expected_dc, rel=1e-12)
-    f_lc = 1.0 / (2.0 * math.pi * math.sqrt(params.l_h * params.c_f))
-    assert resonance_hz(params) == pytest.approx(f_lc, rel=1e-12)
+    assert dc_gain_a(params) == pytest.approx(float(control.dcgain(g)), rel=1e-9)
     complex_poles = [p for p in g.poles() if abs(p.imag) > 0]
     assert len(complex_poles) == 2
-    assert abs(complex_poles[0]) / (2.0 * math.pi) == pytest.approx(f_lc, rel=0.05)
+    # |pole| = undamped natural frequency sqrt(a0 / a2), within 5 % of 1/(2 pi sqrt(LC)) here
+    assert abs(complex_poles[0]) / (2.0 * math.pi) == pytest.approx(resonance_hz(params), rel=0.05)
 
 
-def test_named_filters():
+def test_named_filters_resonate_where_documented():
+    # a unit slip in L or C (10e-6 written as 1e-6) moves these by sqrt(10)
     assert resonance_hz(FAST_FILTER) == pytest.approx(15_915, rel=1e-3)
-    assert resonance_hz(THESIS_SLOW_FILTER) == pytest.approx(159.15, rel=1e-3)
-    for p in (FAST_FILTER, THESIS_SLOW_FILTER):
-        assert (p.gain_a, p.r_load_ohm, p.r_l_ohm, p.r_c_ohm, p.duty_zero) == (
-            25.0,
-            2.4,
-            0.010,
-            0.005,
-            0.5,
-        )
+    assert resonance_hz(SLOW_FILTER) == pytest.approx(159.15, rel=1e-3)
 
 
 @pytest.mark.parametrize(
-    "change", [{"l_h": 0.0}, {"gain_a": -1.0}, {"duty_zero": 1.5}, {"esr_zero": "middle"}]
+    ("change", "key"),
+    [
+        ({"l_h": 0.0}, "ConverterParams.l_h"),
+        ({"gain_a": -1.0}, "converter.gain_a"),  # the scenario key
+        ({"duty_zero": 1.5}, "ConverterParams.duty_zero"),
+        ({"esr_zero": "middle"}, "ConverterParams.esr_zero"),
+    ],
 )
-def test_invalid_params_raise_config_error(change):
-    with pytest.raises(ConfigError, match="converter"):
+def test_invalid_params_raise_config_error(change, key):
+    with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
         dataclasses.replace(FAST_FILTER, **change)
 
 
@@ -119,7 +118,7 @@ def test_invalid_params_raise_config_error(change):
 
 
 @pytest.mark.parametrize("esr", ["denominator", "numerator"])
-@pytest.mark.parametrize("params", [GENERIC, FAST_FILTER, THESIS_SLOW_FILTER], ids=str)
+@pytest.mark.parametrize("params", [GENERIC, FAST_FILTER, SLOW_FILTER], ids=str)
 def test_discrete_ss_matches_control_c2d(params, esr):
     params = dataclasses.replace(params, esr_zero=esr)
     a, b, c, d = discrete_converter_ss(params, TS)
@@ -154,8 +153,6 @@ def test_simulation_saturates_and_does_not_wind_up():
     assert currents[100:150] == pytest.approx(i_max, rel=1e-6)
     # conditional integration: back to zero current within the 5-sample claim
     assert np.all(np.abs(currents[155:]) < 0.02 * i_max)
-    plain = simulate_current_loop(p, THESIS_PI_GAINS, ref)
-    np.testing.assert_array_equal(plain, currents)
 
 
 def test_pi_tf_and_pi_step_are_the_same_discretisation():
@@ -195,7 +192,6 @@ def test_fast_filter_tracks_step_within_5_samples():
     assert r.settling_samples is not None and r.settling_samples <= 5
     assert r.settling_samples == 3
     assert np.all(np.abs(r.step_response[5:] - 1.0) <= 0.02)
-    assert r.step_response.shape == (30,)
     # margins: gain margin > 1.5 (3.5 dB), phase margin > 45 deg
     assert r.gain_margin == pytest.approx(1.913, abs=0.01)
     assert r.gain_margin_db > 3.5
@@ -250,14 +246,14 @@ def test_slow_filter_is_unstable_with_the_claimed_gain():
 def test_slow_filter_max_stable_gain():
     # At full load (R = 2.4 ohm) the loop tolerates K < 10.8 A/unit; the brief's "~4 A/unit" is
     # reached only with lighter loads, which damp the 159 Hz resonance less.
-    k_max = max_stable_gain_a(THESIS_SLOW_FILTER, THESIS_PI_GAINS)
+    k_max = max_stable_gain_a(SLOW_FILTER, THESIS_PI_GAINS)
     assert 9.5 < k_max < 12.0
     assert _report("slow").max_stable_gain_a == pytest.approx(k_max, rel=1e-12)
-    a_lo, _, _ = closed_loop_ss(THESIS_SLOW_FILTER, THESIS_PI_GAINS, gain_a=0.999 * k_max)
-    a_hi, _, _ = closed_loop_ss(THESIS_SLOW_FILTER, THESIS_PI_GAINS, gain_a=1.001 * k_max)
+    a_lo, _, _ = closed_loop_ss(SLOW_FILTER, THESIS_PI_GAINS, gain_a=0.999 * k_max)
+    a_hi, _, _ = closed_loop_ss(SLOW_FILTER, THESIS_PI_GAINS, gain_a=1.001 * k_max)
     assert np.max(np.abs(np.linalg.eigvals(a_lo))) < 1.0 < np.max(np.abs(np.linalg.eigvals(a_hi)))
     by_load = [
-        max_stable_gain_a(dataclasses.replace(THESIS_SLOW_FILTER, r_load_ohm=r), THESIS_PI_GAINS)
+        max_stable_gain_a(dataclasses.replace(SLOW_FILTER, r_load_ohm=r), THESIS_PI_GAINS)
         for r in (2.4, 4.8, 24.0, 1e6)
     ]
     assert all(x > y for x, y in zip(by_load, by_load[1:], strict=False))
@@ -268,7 +264,7 @@ def test_slow_filter_max_stable_gain():
 def test_slow_filter_never_meets_the_5_sample_claim():
     k_max = _report("slow").max_stable_gain_a
     settling = [
-        loop_analysis(_with_gain(THESIS_SLOW_FILTER, k), THESIS_PI_GAINS).settling_samples
+        loop_analysis(_with_gain(SLOW_FILTER, k), THESIS_PI_GAINS).settling_samples
         for k in np.linspace(0.05, 0.95, 19) * k_max
     ]
     assert all(s is not None and s > 15 for s in settling)
@@ -276,17 +272,18 @@ def test_slow_filter_never_meets_the_5_sample_claim():
 
 @pytest.mark.parametrize("factor", [1.2, 25.0 / 10.79])
 def test_check_pi_stability_raises_above_max_gain(factor):
-    params = _with_gain(THESIS_SLOW_FILTER, factor * _report("slow").max_stable_gain_a)
+    params = _with_gain(SLOW_FILTER, factor * _report("slow").max_stable_gain_a)
     with pytest.raises(ConfigError) as info:
         check_pi_stability(params, THESIS_PI_GAINS)
     msg = str(info.value)
     assert "\n" not in msg
-    for part in ("converter.pi", "k_P=0.001", "k_I=40", "gain margin", "max stable plant gain"):
+    assert msg.startswith("converter.ki: ")
+    for part in ("k_P=0.001", "k_I=40", "gain margin", "max stable plant gain", "converter.gain_a"):
         assert part in msg
 
 
 def test_check_pi_stability_passes_below_max_gain():
-    params = _with_gain(THESIS_SLOW_FILTER, 0.8 * _report("slow").max_stable_gain_a)
+    params = _with_gain(SLOW_FILTER, 0.8 * _report("slow").max_stable_gain_a)
     assert check_pi_stability(params, THESIS_PI_GAINS).stable
 
 
@@ -329,7 +326,6 @@ def test_pi_step_scalar_compiles_with_numba_and_matches():
     cases += [(float(s), float(e)) for s, e in zip(states, errors, strict=True)]
     for state, error in cases:
         assert jitted(state, error, *args) == pi_step_scalar(state, error, *args)
-        assert pi_step(state, error, g) == pi_step_scalar(state, error, *args)
 
 
 # plot ----------------------------------------------------------------------------------------

@@ -35,3 +35,34 @@ def test_every_key_is_documented(model):
 def test_shipped_scenarios_load(path):
     sc = load_comparison(path).spec if is_comparison(path) else load_scenario(path)
     assert sc.name == path.stem
+
+
+ROOT = Path(__file__).resolve().parents[2]
+MARKED = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+
+
+def _blocks():
+    from mascot.apps.reproduce import doc_blocks
+
+    for path in MARKED:
+        for study, block, body in doc_blocks(path.read_text(encoding="utf-8")):
+            yield pytest.param(path, study, block, body, id=f"{path.name}:{study}:{block}")
+
+
+@pytest.mark.parametrize(("path", "study", "block", "body"), list(_blocks()))
+def test_published_tables_are_what_the_committed_study_summaries_render(path, study, block, body):
+    """Each marked block is the rendering of docs/studies/<study>.json, the summary that
+    `mascot reproduce <study> --docs docs` wrote: no table is typed by hand or left stale."""
+    import json
+
+    from mascot.apps.studies import load_study
+
+    summary = json.loads((ROOT / "docs" / "studies" / f"{study}.json").read_text())
+    assert body.rstrip("\n") == load_study(study).render(summary)[block].rstrip("\n")
+
+
+def test_every_study_is_published():
+    from mascot.apps.studies import STUDIES
+
+    published = {study for _, study, _, _ in (p.values for p in _blocks())}
+    assert published == set(STUDIES)

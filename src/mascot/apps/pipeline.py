@@ -152,7 +152,7 @@ def _microgrid_plot(sc: MicrogridScenario, result, folder: Path) -> None:
     from mascot.plots.microgrid import save_microgrid_plots
 
     save_microgrid_plots(result, folder)
-    if sc.simulation.plant == "converter":  # the current loop used, beside the thesis' filter
+    if sc.simulation.plant == "converter":  # the current loop used, beside the slow filter
         from mascot.controllers.pi import loop_analysis
         from mascot.models.converter import SLOW_FILTER
         from mascot.plots.converter import plot_current_loop

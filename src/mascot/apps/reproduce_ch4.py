@@ -97,6 +97,9 @@ def ch4_summary(results: dict[str, dict], out_dir: Path) -> dict:
     keys = list(speed)
     paired = {f"{a}-{b}": _paired(speed[a], speed[b])
               for i, a in enumerate(keys) for b in keys[i + 1:]}  # fmt: skip
+    pairs = [(f"{p}_n{n}", f"{p}_n{n}_nofilter") for p in PATHS for n in SIZES]
+    paired_on = [e for on, _ in pairs for e in series(on, "efficiency_eta")]
+    paired_off = [e for _, off in pairs for e in series(off, "efficiency_eta")]
     with_filter = [m for k, m in results.items() if "nofilter" not in k]
     without = [m for k, m in results.items() if "nofilter" in k]
     d_min = min(m["min_distance_m"] for m in with_filter)
@@ -119,6 +122,7 @@ def ch4_summary(results: dict[str, dict], out_dir: Path) -> dict:
                 np.mean([m["safety_filter_active_fraction"] for m in with_filter])
             ),
             "efficiency_eta_without_filter": eta_off,
+            "efficiency_eta_change": _paired(paired_on, paired_off),
         },
         "invariants": {
             "runs": len(results),
@@ -193,6 +197,7 @@ def render_ch4(s: dict) -> dict[str, str]:
                   f"of {d['n']} seeds")  # fmt: skip
     sf = s["safety"]
     off = sf["efficiency_eta_without_filter"]
+    cost = sf["efficiency_eta_change"]
     margin_mm = 1000 * (sf["min_distance_m"] - sf["safety_distance_m"])
     safety = [
         f"Safety distance 2 R_safe = {sf['safety_distance_m']:.1f} m (4.5). With the safety "
@@ -202,6 +207,10 @@ def render_ch4(s: dict) -> dict[str, str]:
         f"Without it (the thesis' design): {sf['min_distance_without_filter_m']:.3f} m, "
         f"{sf['runs_below_safety_distance_without_filter']} of {sf['runs_without_filter']} "
         "runs below the distance.",
+        "",
+        f"What the filter costs in efficiency, paired over the {cost['n']} runs of Tables 4.2/4.3: "
+        f"eta with - without = {cost['mean']:+.3f}, 95 % interval [{cost['ci95'][0]:+.3f}, "
+        f"{cost['ci95'][1]:+.3f}]; higher with the filter on {cost['higher_on']} of {cost['n']}.",
         "",
         "Efficiency eta with the filter \\| without it:",
         "",
@@ -238,12 +247,12 @@ CH4 = Reproduction(
 
 
 # ------------------------------------------------------------------------ ch4-backends
-BACKEND_KEYS = (
-    ("covered_area_m2", "covered area (m²)"),
-    ("efficiency_eta", "eta"),
-    ("mission_time_s", "mission time (s)"),
-    ("min_distance_m", "min distance (m)"),
-    ("solve_ms_median", "solve median (ms)"),
+BACKEND_KEYS = (  # (metrics key, column, format)
+    ("covered_area_m2", "covered area (m²)", ".0f"),
+    ("efficiency_eta", "eta", ".3f"),
+    ("mission_time_s", "mission time (s)", ".1f"),
+    ("min_distance_m", "min distance (m)", ".3f"),
+    ("solve_ms_median", "solve median (ms)", ".3f"),
 )
 
 
@@ -262,26 +271,43 @@ def backend_summary(results: dict[str, dict], out_dir: Path) -> dict:
     labels = sorted({k.rsplit("_", 1)[0] for k in results})
     rows = {
         label: {
-            b: {k: results[f"{label}_{b}"][k] for k, _ in BACKEND_KEYS} for b in ("rti", "exact")
+            b: {k: results[f"{label}_{b}"][k] for k, _, _ in BACKEND_KEYS} for b in ("rti", "exact")
         }
         for label in labels
     }
     gap = max(
         abs(r["rti"]["covered_area_m2"] / r["exact"]["covered_area_m2"] - 1) for r in rows.values()
     )
-    return {"scenarios": rows, "largest_area_difference": gap}
+    eta_gap = max(
+        abs(r["rti"]["efficiency_eta"] - r["exact"]["efficiency_eta"]) for r in rows.values()
+    )
+    time_gap = max(
+        abs(r["rti"]["mission_time_s"] / r["exact"]["mission_time_s"] - 1) for r in rows.values()
+    )
+    speedup = [r["exact"]["solve_ms_median"] / r["rti"]["solve_ms_median"] for r in rows.values()]
+    return {
+        "scenarios": rows,
+        "largest_area_difference": gap,
+        "largest_eta_difference": eta_gap,
+        "largest_mission_time_difference": time_gap,
+        "solve_speedup": [min(speedup), max(speedup)],
+    }
 
 
 def render_backends(s: dict) -> dict[str, str]:
     lines = [
-        "| scenario | " + " | ".join(name for _, name in BACKEND_KEYS) + " |",
+        "| scenario | " + " | ".join(name for _, name, _ in BACKEND_KEYS) + " |",
         "| --- |" + " --- |" * len(BACKEND_KEYS),
     ]
     for label, r in s["scenarios"].items():
-        cells = [f"{r['rti'][k]:.4g} / {r['exact'][k]:.4g}" for k, _ in BACKEND_KEYS]
+        cells = [f"{r['rti'][k]:{f}} / {r['exact'][k]:{f}}" for k, _, f in BACKEND_KEYS]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
-    lines += ["", f"Largest relative covered-area difference: "
-                  f"{100 * s['largest_area_difference']:.1f} %."]  # fmt: skip
+    lo, hi = s["solve_speedup"]
+    lines += ["", f"Largest differences, rti against exact: covered area "
+                  f"{100 * s['largest_area_difference']:.1f} %, eta "
+                  f"{s['largest_eta_difference']:.3f}, mission time "
+                  f"{100 * s['largest_mission_time_difference']:.1f} %; rti solves "
+                  f"{lo:.0f}-{hi:.0f}x faster."]  # fmt: skip
     return {"table": "Each cell: rti / exact (seed 0).\n\n" + "\n".join(lines)}
 
 

@@ -22,13 +22,19 @@ EXAMPLE_KEYS = (
 
 
 def ch8_runs(*, quick: bool = False) -> list[Run]:
-    """Examples 1-3, and Example 1 again with the voltage-regulation loop."""
-    return [
+    """Examples 1-3; Example 1 again with the voltage-regulation loop; Examples 1 and 3 with
+    the sensor model (what DC-bus signalling reads: 12-bit readings, noise, offsets); and,
+    except with --quick, Example 1's whole day at converter level (Ts = 1 ms, ~2 min)."""
+    full_day = [] if quick else [Run("fullday_converter", "ch8_fullday_converter")]
+    return full_day + [
         Run("example1", "ch8_example1_day", keep_folder=True),
         Run("example1_voltage_regulation", "ch8_example1_day",
             ("voltage_regulation.enabled=true",), keep_folder=True),
         Run("example2", "ch8_example2_mode4", keep_folder=True),
         Run("example3", "ch8_example3_converter", keep_folder=True),
+        Run("example1_sensors", "ch8_example1_day", ("sensors.enabled=true",), keep_folder=True),
+        Run("example3_sensors", "ch8_example3_converter", ("sensors.enabled=true",),
+            keep_folder=True),
     ]  # fmt: skip
 
 
@@ -54,6 +60,7 @@ def ch8_summary(results: dict[str, dict], out_dir: Path) -> dict:
         run: {
             **{key: m[key] for key, _ in EXAMPLE_KEYS},
             "time_in_mode_s": m["time_in_mode_s"],
+            "load_estimate_error_p95_a": m["load_estimate_error_a"]["p95"],
         }
         for run, m in results.items()
     }
@@ -73,19 +80,24 @@ def ch8_summary(results: dict[str, dict], out_dir: Path) -> dict:
 
 
 def _number(v) -> str:
-    return "never" if v is None else f"{v:.4g}"
+    """A table cell: "never" for a time that never came, every integer digit from 1000 up."""
+    if v is None:
+        return "never"
+    return f"{v:,.0f}" if abs(v) >= 1000 else f"{v:.4g}"
 
 
 def render_ch8(s: dict) -> dict[str, str]:
     """Markdown blocks of the ch. 8 study, from its summary alone."""
     ex = s["examples"]
-    runs = list(ex)
+    runs = [r for r in ex if r != "fullday_converter"]
     table = ["| metric | " + " | ".join(runs) + " |", "| --- |" + " --- |" * len(runs)]
     for key, label in EXAMPLE_KEYS:
         table.append(f"| {label} | " + " | ".join(_number(ex[r][key]) for r in runs) + " |")
     for mode in range(1, 5):
         cells = [_number(ex[r]["time_in_mode_s"][f"mode_{mode}"]) for r in runs]
         table.append(f"| time in mode {mode} (s) | " + " | ".join(cells) + " |")
+    cells = [_number(ex[r]["load_estimate_error_p95_a"]) for r in runs]
+    table.append("| load estimate error, p95 (A) | " + " | ".join(cells) + " |")
     loop = [
         "Current loop with the thesis' PI (k_P = 0.001, k_I = 40, Ts = 1 ms); both filters are "
         "our choice (the thesis gives no values):",
@@ -105,7 +117,36 @@ def render_ch8(s: dict) -> dict[str, str]:
         f"{ex['example1']['bus_voltage_max_dev_v']:.3f} V; with it (tau = 5 s) "
         f"{ex['example1_voltage_regulation']['bus_voltage_max_dev_v']:.3f} V.",
     ]
-    return {"examples": "\n".join(table), "current_loop": "\n".join(loop), "bus": "\n".join(bus)}
+    e1, s1 = ex["example1"], ex["example1_sensors"]
+    e3, s3 = ex["example3"], ex["example3_sensors"]
+    sensors = [
+        "With the sensor model (12 bits, noise, offsets; the voltage loop on, as it must be with "
+        "offsets), Example 1 (ideal converters, dT = 1 s) reaches consensus at "
+        f"{_number(s1['consensus_time_s'])} s (exact readings: "
+        f"{_number(e1['consensus_time_s'])} s) "
+        f"with {s1['circulating_current_events']} circulating-current samples; the load estimate "
+        f"is off by {s1['load_estimate_error_p95_a']:.3f} A (p95), and the bus, which holds "
+        f"that error for a whole step, deviates by up to {s1['bus_voltage_max_dev_v']:.2f} V. At "
+        f"converter level (Example 3, Ts = 1 ms) the same sensors give a p95 error of "
+        f"{s3['load_estimate_error_p95_a']:.3f} A, {s3['circulating_current_events']} circulating "
+        f"samples and a bus within {s3['bus_voltage_max_dev_v']:.2f} V "
+        f"({e3['bus_voltage_max_dev_v']:.2f} V with exact readings).",
+    ]
+    blocks = {
+        "examples": "\n".join(table),
+        "current_loop": "\n".join(loop),
+        "bus": "\n".join(bus),
+        "sensors": "\n".join(sensors),
+    }
+    if "fullday_converter" in ex:
+        f = ex["fullday_converter"]
+        blocks["fullday"] = (
+            f"Example 1's day at converter level (86.4 M samples per battery at 1 ms): consensus "
+            f"at {_number(f['consensus_time_s'])} s (ideal converters: "
+            f"{_number(e1['consensus_time_s'])} s), {f['circulating_current_events']} "
+            f"circulating-current samples, bus within {f['bus_voltage_max_dev_v']:.2f} V of 48 V."
+        )
+    return blocks
 
 
 CH8 = Reproduction(

@@ -17,11 +17,12 @@ Saturation and anti-windup: d is clipped to [u_min, u_max] = [0, 1]; the integra
 error only as far as the unsaturated output stays within the limits (conditional integration,
 see `pi_step_scalar`), so it does not wind up during long saturations.
 
-Finding (see `mascot.models.converter`): the claim holds for a filter whose resonance is far
-above the 500 Hz Nyquist frequency (`FAST_FILTER`, 15.9 kHz, K = 25 A/unit: 3 samples to 2 %,
-gain margin 1.9, phase margin 61 deg). With the 1 mH / 1 mF filter (`THESIS_SLOW_FILTER`,
-159 Hz) the loop is unstable above K ~ 10.8 A/unit at full load, and never settles within
-5 samples at any gain. `check_pi_stability` turns the unstable case into a `ConfigError`.
+Finding (see `mascot.models.converter`; the thesis gives no filter values, both filters are
+our choices): the claim holds for a filter whose resonance is far above the 500 Hz Nyquist
+frequency (`FAST_FILTER`, 10 uH / 10 uF, 15.9 kHz, K = 25 A/unit: 3 samples to 2 %, gain
+margin 1.9, phase margin 61 deg). With a 1 mH / 1 mF filter (`SLOW_FILTER`, 159 Hz) the loop
+is unstable above K ~ 10.8 A/unit at full load, and never settles within 5 samples at any
+gain. `check_pi_stability` turns the unstable case into a `ConfigError`.
 
 All functions are pure; parameters may be passed by keyword or position.
 """
@@ -82,14 +83,13 @@ class PIGains:
     def __post_init__(self) -> None:
         if not (self.kp >= 0 and self.ki >= 0):
             raise ConfigError(
-                f"converter.pi: k_P and k_I must be >= 0, got k_P={self.kp}, k_I={self.ki}"
+                f"converter.kp, converter.ki: k_P and k_I must be >= 0, got k_P={self.kp}, "
+                f"k_I={self.ki}"
             )
         if not self.ts > 0:
-            raise ConfigError(f"converter.pi.ts must be > 0, got {self.ts}")
+            raise ConfigError(f"simulation.dt_s: the PI sampling time must be > 0, got {self.ts}")
         if not self.u_min < self.u_max:
-            raise ConfigError(
-                f"converter.pi: u_min must be < u_max, got {self.u_min} and {self.u_max}"
-            )
+            raise ConfigError(f"PIGains.u_min: must be < u_max, got {self.u_min} and {self.u_max}")
 
 
 #: The thesis' gains, Example 3: k_P = 0.001, k_I = 40, Ts = 1 ms, d in [0, 1].
@@ -349,11 +349,11 @@ def check_pi_stability(converter_params: ConverterParams, gains: PIGains) -> Loo
     report = loop_analysis(converter_params, gains)
     if not report.stable:
         raise ConfigError(
-            f"converter.pi: k_P={gains.kp:g}, k_I={gains.ki:g} make the current loop unstable "
-            f"with this converter (plant gain {converter_params.gain_a:g} A/unit duty, "
-            f"gain margin {report.gain_margin:.2f}, max stable plant gain "
-            f"{report.max_stable_gain_a:.3g} A/unit duty); lower k_I or the plant gain, "
-            f"or use a faster filter"
+            f"converter.ki: k_P={gains.kp:g} (converter.kp), k_I={gains.ki:g} make the current "
+            f"loop unstable with this converter (plant gain converter.gain_a = "
+            f"{converter_params.gain_a:g} A/unit duty, gain margin {report.gain_margin:.2f}, "
+            f"max stable plant gain {report.max_stable_gain_a:.3g} A/unit duty); lower "
+            f"converter.ki or converter.gain_a, or use converter.filter = 'fast'"
         )
     return report
 

@@ -15,6 +15,12 @@ Three sources of days are provided:
 * `surplus_day`: a seeded day with low demand and strong sun and wind (Example 2, Mode 4).
 
 `load_profile_csv` / `save_profile_csv` read and write the knots as CSV.
+
+Error messages name the argument of the function that was called (`duration_s`, `path`);
+a scenario checks its keys first (`mascot.scenarios.microgrid_schema`) and reports a CSV's
+problems under `profiles.file` (`mascot.scenarios.build_microgrid`), so a scenario's errors
+name its dotted keys. The messages a valid scenario can still reach from here (a missing
+optional package, a day without demand) name theirs.
 """
 
 from __future__ import annotations
@@ -449,8 +455,8 @@ def _require(module: str) -> ModuleType:
         return importlib.import_module(module)
     except ImportError:
         raise ConfigError(
-            f"real_day: needs the optional package {module.split('.')[0]!r} "
-            f"(pip install {module.split('.')[0]})"
+            f"profiles.source: the real day needs the optional package "
+            f"{module.split('.')[0]!r} (pip install {module.split('.')[0]})"
         ) from None
 
 
@@ -460,7 +466,7 @@ def _tmy_year() -> _TmyYear:
     _require("pvlib.iotools")
     path = os.path.join(os.path.dirname(pvlib.__file__), "data", _TMY_FILE)
     if not os.path.isfile(path):
-        raise ConfigError(f"real_day: pvlib data file {path} not found")
+        raise ConfigError(f"profiles.source: the real day needs pvlib's data file {path}")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         data, meta = pvlib.iotools.read_tmy3(path, coerce_year=_TMY_YEAR, map_variables=True)
@@ -650,7 +656,7 @@ def real_day(
     minute = np.rint(t_year / _KNOT_DT_S).astype(np.int64) % power_kw.size
     demand = power_kw[minute] * 1000.0 / V_BUS_NOM
     if not demand.max() > 0:
-        raise ConfigError(f"day_of_year: VDI 4655 demand of day {day_of_year} is zero")
+        raise ConfigError(f"profiles.day_of_year: VDI 4655 demand of day {day_of_year} is zero")
     demand = demand * (peak / demand.max())
 
     day_codes = dict.fromkeys(type_days[(day_of_year - 1 + d) % 365] for d in range(_n_days(knots)))

@@ -24,6 +24,12 @@ def consensus_time(time: np.ndarray, soc: np.ndarray, tolerance: float) -> float
     return float(time[above[-1] + 1])
 
 
+def _estimate_error(totals: dict) -> dict[str, float]:
+    """p50, p95, max of |signalling estimate - true load| A over the steps."""
+    p50, p95, top = (float(x) for x in np.asarray(totals["load_estimate_error_a"]))
+    return {"p50": p50, "p95": p95, "max": top}
+
+
 def microgrid_metrics(result: MicrogridResult, *, consensus_tolerance: float) -> dict[str, object]:
     """metrics.json of a microgrid run. Energies are at the nominal bus voltage (Wh = A h V)."""
     tot = result.totals
@@ -44,6 +50,7 @@ def microgrid_metrics(result: MicrogridResult, *, consensus_tolerance: float) ->
         "bus_voltage_max_dev_v": float(tot["max_dev_v"]),
         "bus_balance_max_residual_a": float(tot["max_residual_a"]),
         "time_in_mode_s": {f"mode_{k}": float(mode_time[k]) for k in range(1, 5)},
+        "load_estimate_error_a": _estimate_error(tot),
         "charge_balance_error_ah": float(
             np.max(
                 np.abs(

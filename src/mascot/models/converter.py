@@ -29,7 +29,9 @@ i = K (d - d0) / (1 + r_L/R) and d in [0, 1] limits the current to
 [-K d0, K (1 - d0)] / (1 + r_L/R). The state-space model returned by `discrete_converter_ss`
 takes u = d - d0 as input.
 
-Two parameter sets are provided (R = 48 V / 20 A = 2.4 ohm full load, r_L = 10 mohm,
+The thesis names L, C, R, r_L, r_C and K but gives none of their values (only the PI gains
+k_P = 0.001, k_I = 40 and Ts = 1 ms of Example 3 are the thesis'). Every number below is our
+choice. Two parameter sets are provided (R = 48 V / 20 A = 2.4 ohm full load, r_L = 10 mohm,
 r_C = 5 mohm, K = 25 A/unit duty in both):
 
 * `FAST_FILTER`: L = 10 uH, C = 10 uF. Resonance 1/(2 pi sqrt(LC)) = 15.9 kHz, 32x the Nyquist
@@ -41,7 +43,7 @@ r_C = 5 mohm, K = 25 A/unit duty in both):
   thesis' "tracks the reference within 5 samples" (3 samples to 2 %; any K in ~14-34 A/unit
   settles within 5 samples, the loop is stable up to K = 47.8 A/unit). Such a small filter needs a
   switching frequency of a few hundred kHz for the averaged model to hold.
-* `THESIS_SLOW_FILTER`: L = 1 mH, C = 1 mF, same K, R and ESRs. Resonance 159 Hz, i.e. only
+* `SLOW_FILTER`: L = 1 mH, C = 1 mF, same K, R and ESRs. Resonance 159 Hz, i.e. only
   ~6 samples per period: the ringing decays by just exp(-0.22) per sample, so the plant is far
   from a delayed gain. With the thesis PI this loop is unstable for K above ~10.8 A/unit (at the
   full-load R = 2.4 ohm; lighter loads damp the resonance less: ~5.6 A/unit at 4.8 ohm, ~0.4 at
@@ -63,7 +65,7 @@ from mascot.errors import ConfigError
 
 __all__ = [
     "FAST_FILTER",
-    "THESIS_SLOW_FILTER",
+    "SLOW_FILTER",
     "ConverterParams",
     "EsrZero",
     "converter_tf",
@@ -101,24 +103,31 @@ class ConverterParams:
     esr_zero: EsrZero = "denominator"
 
     def __post_init__(self) -> None:
+        # gain_a is the scenario key converter.gain_a; the other fields are fixed per filter.
+        def key(name: str) -> str:
+            return "converter.gain_a" if name == "gain_a" else f"ConverterParams.{name}"
+
         for name in ("gain_a", "l_h", "c_f", "r_load_ohm"):
             if not getattr(self, name) > 0:
-                raise ConfigError(f"converter.{name} must be > 0, got {getattr(self, name)}")
+                raise ConfigError(f"{key(name)}: must be > 0, got {getattr(self, name)}")
         for name in ("r_l_ohm", "r_c_ohm"):
             if not getattr(self, name) >= 0:
-                raise ConfigError(f"converter.{name} must be >= 0, got {getattr(self, name)}")
+                raise ConfigError(f"{key(name)}: must be >= 0, got {getattr(self, name)}")
         if not 0.0 <= self.duty_zero <= 1.0:
-            raise ConfigError(f"converter.duty_zero must be in [0, 1], got {self.duty_zero}")
+            raise ConfigError(f"ConverterParams.duty_zero: must be in [0, 1], got {self.duty_zero}")
         if self.esr_zero not in ("denominator", "numerator"):
             raise ConfigError(
-                f"converter.esr_zero must be 'denominator' or 'numerator', got {self.esr_zero!r}"
+                "ConverterParams.esr_zero: must be 'denominator' or 'numerator', got "
+                f"{self.esr_zero!r}"
             )
 
 
-#: L = 10 uH, C = 10 uF (resonance 15.9 kHz): meets the thesis' 5-sample claim with K = 25.
+#: Our choice, L = 10 uH, C = 10 uF (resonance 15.9 kHz): meets the thesis' 5-sample claim
+#: with K = 25.
 FAST_FILTER = ConverterParams(gain_a=25.0, l_h=10e-6, c_f=10e-6)
-#: L = 1 mH, C = 1 mF (resonance 159 Hz): with the thesis PI unstable above K ~ 10.8 A/unit.
-THESIS_SLOW_FILTER = ConverterParams(gain_a=25.0, l_h=1e-3, c_f=1e-3)
+#: Our choice, L = 1 mH, C = 1 mF (resonance 159 Hz): with the thesis PI unstable above
+#: K ~ 10.8 A/unit.
+SLOW_FILTER = ConverterParams(gain_a=25.0, l_h=1e-3, c_f=1e-3)
 
 
 def _filter_coefficients(params: ConverterParams) -> tuple[float, float, float]:
@@ -199,7 +208,7 @@ def discrete_converter_ss(
     (matrix exponential of the augmented [[A, B], [0, 0]] Ts).
     """
     if not ts > 0:
-        raise ConfigError(f"converter.ts must be > 0, got {ts}")
+        raise ConfigError(f"simulation.dt_s: the converter's sampling time must be > 0, got {ts}")
     a, b, c, d = _continuous_ss(params)
     n = a.shape[0]
     aug = np.zeros((n + 1, n + 1))

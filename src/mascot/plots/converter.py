@@ -1,7 +1,9 @@
 """Figure of the battery-converter current loop (thesis ch. 8, §8.1.4, Example 3).
 
-Compares a design meeting the thesis' "tracks the reference in 5 samples" claim with the slow
-1 mH / 1 mF filter, from two `mascot.controllers.pi.LoopReport`s. Built without pyplot.
+Compares a design meeting the thesis' "tracks the reference in 5 samples" claim with a slow
+1 mH / 1 mF filter, from two `mascot.controllers.pi.LoopReport`s. Both filters are our choices
+(the thesis gives no values for (8.15)); the PI gains and Ts are the thesis'. Built without
+pyplot.
 """
 
 from __future__ import annotations
@@ -211,9 +213,9 @@ def plot_current_loop(fast_report: LoopReport, slow_report: LoopReport) -> Figur
     _pole_panel(axes[0, 1], reports)
     _bode_panels(axes[1, 0], axes[1, 1], reports)
     fig.suptitle(
-        f"Battery converter current loop, Eq. (8.15) with PI k_P = {g.kp:g}, k_I = {g.ki:g}, "
-        f"Ts = {g.ts * 1e3:g} ms\nfast filter: {_design(fast_report)}   |   "
-        f"slow filter: {_design(slow_report)}",
+        f"Battery converter current loop, Eq. (8.15) with the thesis' PI k_P = {g.kp:g}, "
+        f"k_I = {g.ki:g}, Ts = {g.ts * 1e3:g} ms\nfilters (ours; the thesis gives none): "
+        f"fast: {_design(fast_report)}   |   slow: {_design(slow_report)}",
         fontsize=10,
     )
     return fig
