@@ -18,10 +18,11 @@ import json
 import multiprocessing
 import os
 import re
+import shutil
 import tempfile
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -111,6 +112,8 @@ class Reproduction:
     summarise: Callable[[dict[str, dict], Path], dict]
     render: Callable[[dict], dict[str, str]]  # block name -> markdown, from the summary alone
     figures: tuple[str, ...] = ()  # PNG files `summarise` writes, linked from report.md
+    # With --docs, these files of the study folder are copied to docs/img under these names.
+    docs_figures: dict[str, str] = field(default_factory=dict)
 
 
 def over_seeds(results: dict[str, dict], prefix: str, key: str) -> list:
@@ -208,6 +211,11 @@ def reproduce_study(
     if docs is not None:
         (docs / "studies").mkdir(exist_ok=True)
         write_atomic(docs / "studies" / f"{name}.json", json.dumps(summary, indent=2) + "\n")
+        (docs / "img").mkdir(exist_ok=True)
+        for source, target in plan.docs_figures.items():
+            tmp = docs / "img" / f".{target}.tmp"
+            shutil.copyfile(out_dir / source, tmp)
+            os.replace(tmp, docs / "img" / target)
         for path in _doc_files(docs):
             text = path.read_text(encoding="utf-8")
             new = update_doc_blocks(text, name, blocks, str(path))

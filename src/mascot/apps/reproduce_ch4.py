@@ -243,6 +243,11 @@ CH4 = Reproduction(
     summarise=ch4_summary,
     render=render_ch4,
     figures=("ch4_summary.png",),
+    docs_figures={
+        "ch4_summary.png": "ch4_summary.png",
+        "sine_n5_seed0/trajectories_3d.png": "ch4_sine_n5_trajectories_3d.png",
+        "sine_n5_seed0/fov_snapshots.png": "ch4_sine_n5_fov_snapshots.png",
+    },
 )
 
 

@@ -214,4 +214,9 @@ CH7 = Reproduction(
     summarise=ch7_summary,
     render=render_ch7,
     figures=("coverage_comparison.png", "circularity_comparison.png"),
+    docs_figures={
+        "coverage_comparison.png": "ch7_vs_ch4_coverage.png",
+        "circularity_comparison.png": "ch7_vs_ch4_circularity.png",
+        "mission/coverage_trajectories.png": "ch7_grid_n9_coverage.png",
+    },
 )

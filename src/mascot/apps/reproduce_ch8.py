@@ -155,4 +155,10 @@ CH8 = Reproduction(
     summarise=ch8_summary,
     render=render_ch8,
     figures=("bus_voltage_comparison.png", "example3/current_loop.png"),
+    docs_figures={
+        "bus_voltage_comparison.png": "ch8_bus_voltage.png",
+        "example3/current_loop.png": "ch8_current_loop.png",
+        "example1/soc.png": "ch8_example1_soc.png",
+        "example2/res_currents.png": "ch8_example2_res.png",
+    },
 )
