@@ -35,6 +35,18 @@ def test_control_is_finite_and_continuous_at_zero_velocity():
     assert np.all(np.abs(eps - u0) < 1e-8)
 
 
+def test_control_is_eq_7_27_at_a_generic_velocity():
+    # M = 1 m/s, v = 0.5 m/s: pi v / 2M = pi/4, so sin = cos = 1/sqrt(2), tan = 1 and
+    # u = -K_d (2/pi) (1/2) - (2/pi) K_p (1/2) (0.5 / 1) (c - c_r)
+    #   = -(K_d + K_p (c - c_r) / 2) / pi.
+    kp, kd, error = 3.0, 2.0, 4.0
+    u = bounded_velocity_control(5.0, 0.5, 5.0 - error, kp=kp, kd=kd, m=1.0)
+    assert u == pytest.approx(-(kd + kp * error / 2) / np.pi, abs=1e-12)  # -8/pi m/s^2
+    # The same point with the velocity reversed: the damping term flips, the other does not.
+    u = bounded_velocity_control(5.0, -0.5, 5.0 - error, kp=kp, kd=kd, m=1.0)
+    assert u == pytest.approx((kd - kp * error / 2) / np.pi, abs=1e-12)
+
+
 def test_control_vanishes_at_the_velocity_bound():
     u = bounded_velocity_control(0.0, np.array([1.0, -1.0, 1.2]), 5.0, kp=3.0, kd=2.0, m=1.0)
     assert np.all(np.isfinite(u)) and np.all(np.abs(u) < 1e-9)
@@ -60,7 +72,7 @@ def test_theorem_bounded_velocity_and_convergence(kp, kd, m, x0, v_frac, xr):
     assert abs(x[-1] - xr) <= 1e-3 * (1 + abs(x0 - xr))  # e^-10 of the initial error, and 1 mm
     assert abs(v[-1]) <= 1e-3 * m
     vl = lyapunov(x, v, xr, kp=kp, m=m)
-    # V never increases (7.35), up to RK4's local error.
+    # V never increases (7.35), up to the integrator's error (DOP853, rtol 1e-11).
     assert np.all(np.diff(vl) <= 1e-9 * (1 + vl[:-1]))
 
 

@@ -1,6 +1,7 @@
 """SoC consensus dispatch, Eqs. (8.4)-(8.12), and Coulomb counting (8.5)."""
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
@@ -35,7 +36,7 @@ def test_coulomb_counting_eq_8_5():
 def test_equal_socs_share_by_capacity_eq_8_8():
     soc = np.full(5, 0.6)
     i, rest = battery_currents(soc, CAP, A5, 0.2, 15.0, 1.0, 1e-4, INF)
-    assert_allclose(i, 15.0 * CAP / CAP.sum())
+    assert_allclose(i, [1.0, 2.0, 3.0, 4.0, 5.0], atol=1e-9)  # 15 A x C_i / 750 Ah
     assert rest == 0.0
     # ... so the SoCs stay equal (8.6)-(8.7)
     assert np.ptp(soc_step(soc, i, 1.0, CAP)) < 1e-15
@@ -43,17 +44,18 @@ def test_equal_socs_share_by_capacity_eq_8_8():
 
 def test_only_batteries_above_the_others_discharge_eq_8_12():
     soc = np.array([0.9, 0.5, 0.7, 0.8, 0.6])
-    delta = consensus_terms(soc, A5, 0.2)
+    # Complete graph, g = 0.2: Delta_i = 0.2 (sum_j SoC_j - 5 SoC_i) = mean(SoC) - SoC_i.
+    assert_allclose(consensus_terms(soc, A5, 0.2), [-0.2, 0.2, 0.0, -0.1, 0.1], atol=1e-12)
     i, rest = battery_currents(soc, CAP, A5, 0.2, 10.0, 1.0, 1e-4, INF)
-    assert_allclose(i.sum(), 10.0)  # normalised over the participants
-    assert np.all(i[delta >= 0] == 0.0)  # battery 2 (0.5) and 5 (0.6) stay out
-    assert np.all(i[delta < 0] > 0.0)
-    # Weights |I_SoC_i| = C_i 3600/dT |Delta_i|, Eq. (8.11).
-    w = CAP * 3600 * np.abs(delta) * (delta < 0)
-    assert_allclose(i, 10.0 * w / w.sum())
-    # Charging: only the batteries below the others take current.
-    i, _ = battery_currents(soc, CAP, A5, 0.2, -10.0, 1.0, 1e-4, INF)
-    assert np.all(i[delta <= 0] == 0.0) and np.all(i[delta > 0] < 0.0)
+    # Discharging: only batteries 1 and 4 (above the mean), weighted by C_i |Delta_i| (8.11)
+    # = 50 x 0.2 and 200 x 0.1, normalised over them: 10 A x (1/3, 2/3). Battery 3 sits at the
+    # mean (Delta = 0) and stays out, like those below it.
+    assert_allclose(i, [10 / 3, 0.0, 0.0, 20 / 3, 0.0], atol=1e-9)  # 1 nA
+    assert rest == 0.0
+    # Charging: batteries 2 and 5 (below the mean), 100 x 0.2 and 250 x 0.1: 10 A x (4/9, 5/9).
+    i, rest = battery_currents(soc, CAP, A5, 0.2, -10.0, 1.0, 1e-4, INF)
+    assert_allclose(i, [0.0, -40 / 9, 0.0, 0.0, -50 / 9], atol=1e-9)
+    assert rest == 0.0
 
 
 def test_empty_and_full_batteries_do_not_act_remark_3():
@@ -68,10 +70,13 @@ def test_saturated_participants_pass_the_rest_on_then_report_it():
     soc = np.array([0.9, 0.5, 0.5, 0.5, 0.5])
     limit = np.full(5, 4.0)
     i, rest = battery_currents(soc, CAP, A5, 0.2, 10.0, 1.0, 1e-4, limit)
-    assert i[0] == 4.0 and np.all(i >= 0) and rest == 0.0  # the others take the 6 A left
-    assert_allclose(i.sum(), 10.0)
+    # Battery 1 alone qualifies, saturates at 4 A; the 6 A left go to the others by capacity,
+    # 6 A x (100, 150, 200, 250) / 700 Ah.
+    assert_allclose(i, [4.0, 6 / 7, 9 / 7, 12 / 7, 15 / 7], atol=1e-9)
+    assert rest == 0.0
     i, rest = battery_currents(soc, CAP, A5, 0.2, 30.0, 1.0, 1e-4, limit)
-    assert_allclose(i, 4.0) and rest == 10.0
+    assert_allclose(i, 4.0, atol=1e-9)
+    assert rest == pytest.approx(10.0, abs=1e-9)  # 30 A asked, 5 x 4 A placed
 
 
 def test_modes_and_load_sharing_eq_8_9():
@@ -81,20 +86,29 @@ def test_modes_and_load_sharing_eq_8_9():
     ib, ir, shed, mode, err = dispatch(
         full, CAP, A5, 0.2, 12.0, avail, rating, 1.0, 1e-4, 1e-3, INF
     )
-    assert mode == MODE_CURTAIL and np.all(ib == 0.0)
-    assert_allclose(ir, 12.0 * rating / rating.sum())  # (8.9)
-    assert_allclose(ir.sum(), 12.0)
-    _, ir, shed, mode, _ = dispatch(
+    assert mode == MODE_CURTAIL and np.all(ib == 0.0) and err == pytest.approx(-8.0)
+    assert_allclose(ir, [4.8, 4.8, 2.4], atol=1e-9)  # (8.9): 12 A x (10, 10, 5) / 25 A
+    _, ir, shed, mode, err = dispatch(
         np.zeros(5), CAP, A5, 0.2, 30.0, avail, rating, 1.0, 1e-4, 1e-3, INF
     )
-    assert mode == MODE_DEFICIT and shed == 10.0 and np.all(ir == avail)
-    *_, mode, _ = dispatch(full * 0.5, CAP, A5, 0.2, 20.0, avail, rating, 1.0, 1e-4, 1e-3, INF)
-    assert mode == MODE_BALANCED
-    *_, mode, _ = dispatch(full * 0.5, CAP, A5, 0.2, 10.0, avail, rating, 1.0, 1e-4, 1e-3, INF)
-    assert mode == MODE_CHARGE
-    # A source capped by what it has: the others make up the rest.
+    assert mode == MODE_DEFICIT and err == pytest.approx(10.0)
+    assert shed == pytest.approx(10.0) and np.all(ir == avail)  # empty batteries: shed 10 A
+    ib, ir, _, mode, _ = dispatch(
+        full * 0.5, CAP, A5, 0.2, 20.0, avail, rating, 1.0, 1e-4, 1e-3, INF
+    )
+    assert mode == MODE_BALANCED and np.all(ib == 0.0)
+    ib, ir, _, mode, _ = dispatch(
+        full * 0.5, CAP, A5, 0.2, 10.0, avail, rating, 1.0, 1e-4, 1e-3, INF
+    )
+    # Sources stay in MPPT (20 A), the 10 A surplus charges the equal batteries by capacity.
+    assert mode == MODE_CHARGE and np.all(ir == avail)
+    assert_allclose(ib, [-2 / 3, -4 / 3, -2.0, -8 / 3, -10 / 3], atol=1e-9)  # 10 A x C_i / 750 Ah
+    # Enough available: MPPT. Not enough for load sharing alone: a source capped by what it has
+    # (2 A instead of 4.8 A) leaves 2.8 A to the others, by rating 10 : 5.
     assert_allclose(source_currents(15.0, np.array([8.0, 2.0, 5.0]), rating), [8.0, 2.0, 5.0])
-    assert_allclose(source_currents(12.0, np.array([8.0, 2.0, 5.0]), rating).sum(), 12.0)
+    assert_allclose(
+        source_currents(12.0, np.array([8.0, 2.0, 5.0]), rating), [20 / 3, 2.0, 10 / 3], atol=1e-9
+    )
 
 
 socs = st.lists(st.floats(0.0, 1.0), min_size=2, max_size=7)

@@ -54,6 +54,10 @@ def test_smooth_inf_norm_error_is_bounded():
     for dx, dy in rng.uniform(-10, 10, size=(200, 2)):
         err = float(f(dx, dy)) - max(abs(dx), abs(dy))
         assert 0.0 <= err <= 1.5 * 0.05 + 1e-12
+    # The bound is reached at the origin, sqrt(eps^2) + sqrt(eps^2) + eps over 2 = 1.5 eps, and
+    # far out along the diagonal the error is eps / 2 (both smoothed |.| agree).
+    assert float(f(0.0, 0.0)) == pytest.approx(1.5 * 0.05, abs=1e-12)
+    assert float(f(-8.0, 8.0)) - 8.0 == pytest.approx(0.025, abs=1e-3)  # 1 mm
 
 
 def test_leader_moves_along_reference_within_bounds():

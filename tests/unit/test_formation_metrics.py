@@ -64,9 +64,16 @@ def test_circularity_of_one_square_and_of_a_grid():
     assert circularity(one((0, 0, 3)), aperture_deg=AP)[0] == pytest.approx(1 / np.sqrt(2))
     grid = [(2 * j, 2 * i, 1.2) for i in (0, -1, 1) for j in (0, -1, 1)]
     assert circularity(one(*grid), aperture_deg=AP)[0] == pytest.approx(1 / np.sqrt(2))
-    # shifting the leader off-centre lowers CP
+    # The union of that grid is the square [-3.2, 3.2]^2. Leader moved to (0.3, 0): nearest
+    # edge 3.2 - 0.3 = 2.9 m, farthest corner (-3.2, +-3.2) at hypot(3.5, 3.2) m.
+    off = [(0.3, 0, 1.2)] + grid[1:]
+    cp = circularity(one(*off), aperture_deg=AP)[0]
+    assert cp == pytest.approx(2.9 / np.hypot(3.5, 3.2), abs=1e-9)
+    # At (0.5, 0) its square [-0.7, 1.7] no longer reaches the followers' inner edge at x = -0.8:
+    # a 0.1 m wide hole opens 1.2 m from the leader, and that hole is the nearest boundary.
     off = [(0.5, 0, 1.2)] + grid[1:]
-    assert circularity(one(*off), aperture_deg=AP)[0] < 1 / np.sqrt(2)
+    cp = circularity(one(*off), aperture_deg=AP)[0]
+    assert cp == pytest.approx(1.2 / np.hypot(3.7, 3.2), abs=1e-9)
 
 
 @given(

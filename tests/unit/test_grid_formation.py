@@ -33,22 +33,54 @@ def test_bad_configurations_name_the_missing_neighbour(cells, words):
         assert w in str(err.value)
 
 
-def test_required_neighbours_point_towards_the_axes():
-    for cell in [(2, 3), (2, -3), (-2, -3), (-2, 3)]:
-        _, needs = required_neighbours(cell)
-        for n in needs:
-            assert abs(n[0]) + abs(n[1]) == abs(cell[0]) + abs(cell[1]) - 1
+@pytest.mark.parametrize(
+    ("cell", "rule", "needs"),
+    [
+        ((0, 2), 1, {(0, 1)}),
+        ((0, -2), 1, {(0, -1)}),
+        ((3, 0), 1, {(2, 0)}),
+        ((-3, 0), 1, {(-2, 0)}),
+        ((2, 3), 2, {(1, 3), (2, 2)}),
+        ((2, -3), 3, {(1, -3), (2, -2)}),
+        ((-2, -3), 4, {(-1, -3), (-2, -2)}),
+        # Rule 5 as corrected: the thesis' (-p, j + 1) would be (-2, 4), away from the axis.
+        ((-2, 3), 5, {(-1, 3), (-2, 2)}),
+        ((0, 0), 0, set()),
+    ],
+)
+def test_required_neighbours_are_the_ones_towards_the_axes(cell, rule, needs):
+    got_rule, got = required_neighbours(cell)
+    assert (got_rule, set(got)) == (rule, needs)
+
+
+def closed_towards_the_leader(cells) -> bool:
+    """Definition 1 restated without its rules: a cell's neighbours towards the axes are in the
+    grid, recursively, iff the whole rectangle between it and the leader (its own quadrant,
+    axes included) is."""
+    return all(
+        (i2, j2) in cells
+        for i, j in cells
+        for i2 in range(min(0, i), max(0, i) + 1)
+        for j2 in range(min(0, j), max(0, j) + 1)
+    )
 
 
 @given(st.sets(st.tuples(st.integers(-3, 3), st.integers(-3, 3)), max_size=20))
-def test_any_grown_configuration_is_admissible(extra):
-    """Growing a grid cell by cell, adding only cells whose neighbours exist, stays admissible;
-    and every admissible grid can drop its outermost cell and stay admissible."""
-    cells = {(0, 0)}
-    for c in sorted(extra, key=lambda c: abs(c[0]) + abs(c[1])):
-        if all(n in cells for n in required_neighbours(c)[1]):
-            cells.add(c)
-    assert set(check_admissible(cells)) == cells
-    outer = max(cells, key=lambda c: (abs(c[0]) + abs(c[1]), c))
-    if outer != (0, 0):
-        check_admissible(cells - {outer})
+def test_admissible_exactly_when_every_rectangle_to_the_leader_is_filled(extra):
+    """check_admissible against an independent characterisation, on random sets (mostly not
+    admissible) and on unions of rectangles to the leader (always admissible)."""
+    for cells in (
+        {(0, 0)} | extra,
+        {
+            (a, b)
+            for i, j in extra
+            for a in range(min(0, i), max(0, i) + 1)
+            for b in range(min(0, j), max(0, j) + 1)
+        }
+        | {(0, 0)},
+    ):
+        if closed_towards_the_leader(cells):
+            assert set(check_admissible(cells)) == cells
+        else:
+            with pytest.raises(ConfigError, match="missing"):
+                check_admissible(cells)

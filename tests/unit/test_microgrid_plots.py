@@ -178,8 +178,10 @@ def test_currents_day_has_the_mode_legend_and_the_error(ideal):
     ):
         assert label in texts
     error = next(line for line in fig.axes[1].lines if "I_{error}" in line.get_label())
-    expected = ideal.load - ideal.available.sum(axis=1)
-    np.testing.assert_allclose(error.get_ydata(), expected)
+    # ideal_result makes the sources' available currents sum to load - error, with the error
+    # 0, +12 (deficit), -15 (charging) and -25 A (curtailing) in the four quarters.
+    expected = np.repeat([0.0, 12.0, -15.0, -25.0], 500)
+    np.testing.assert_allclose(error.get_ydata(), expected, atol=1e-9)  # 1 nA
 
 
 def test_time_axis_is_in_hours_from_two_hours_on(ideal):
@@ -189,8 +191,14 @@ def test_time_axis_is_in_hours_from_two_hours_on(ideal):
     assert plot_soc(day).axes[0].get_xlim()[1] == pytest.approx(2.0)
 
 
-def test_soc_axis_spans_zero_to_one(ideal):
-    assert plot_soc(ideal).axes[0].get_ylim() == (0.0, 1.0)
+def test_soc_lines_follow_their_batteries_on_a_zero_to_one_axis(ideal):
+    ax = plot_soc(ideal).axes[0]
+    assert ax.get_ylim() == (0.0, 1.0)
+    lines = {ln.get_label(): ln for ln in ax.lines}
+    # The batteries start at 0.3, 0.6 and 0.9: each label carries its own battery's trace.
+    for i, label in enumerate(battery_labels(ideal)):
+        assert lines[label].get_ydata()[0] == pytest.approx([0.3, 0.6, 0.9][i])
+        np.testing.assert_array_equal(lines[label].get_ydata(), ideal.soc[:, i])
 
 
 def test_references_are_dashed_only_for_the_converter_plant(ideal, converter):
@@ -211,6 +219,12 @@ def test_bus_voltage_comparison_draws_both_runs(ideal):
     labels = [ln.get_label() for ln in fig.axes[0].lines]
     assert labels == ["$V_{bus}$, without", "$V_{bus}$, with", "$V_{nom}$ = 48 V"]
     assert len(plot_bus_voltage(ideal).axes[0].lines) == 2
+    # The one-sample spike (+0.8 V on a 10 mV random walk) shows in full on top and is clipped
+    # by the percentile zoom of the deviation panel below.
+    ax, ax_d = plot_bus_voltage(ideal).axes
+    spike = ideal.v_bus.max()
+    assert ax.get_ylim()[1] >= spike
+    assert ax_d.get_ylim()[1] < spike - V_NOM - 0.3  # V
 
 
 def test_mode_intervals_and_fractions(ideal, converter):
@@ -236,8 +250,10 @@ def test_decimation_keeps_spikes_and_bounds_the_points():
     assert len(yd) <= 2 * mg.ENVELOPE_BINS
     assert yd.max() == 10.0 and yd.min() == -10.0
     assert np.all(np.diff(td) >= 0.0)  # still in time order
+    np.testing.assert_array_equal(yd, y[td.astype(int)])  # each kept sample at its own time
     short_t, short_y = decimate_minmax(t[:1000], y[:1000])
-    assert len(short_y) == 1000
+    np.testing.assert_array_equal(short_y, y[:1000])  # short traces are drawn as they are
+    np.testing.assert_array_equal(short_t, t[:1000])
 
 
 def test_a_day_of_samples_renders_fast(tmp_path):

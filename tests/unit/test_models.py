@@ -2,10 +2,12 @@
 
 import casadi as ca
 import numpy as np
+import pytest
 import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
+from scipy.integrate import quad
 
 from mascot.environment.bandwidth import BandwidthField, reference_altitude
 from mascot.models.camera import footprint_polygons, half_side, swept_footprints
@@ -33,7 +35,8 @@ def test_single_integrator_is_eq_4_1():
 def test_footprint_side_is_eq_4_8():
     # phi = 90 deg: L = 2 z tan(45 deg) = 2 z, so R = z.
     assert_allclose(half_side(7.0, aperture_deg=90.0), 7.0)
-    assert_allclose(2 * half_side(10.0, aperture_deg=60.0), 2 * 10.0 * np.tan(np.deg2rad(30.0)))
+    # phi = 60 deg: R = z tan(30 deg) = 10 / sqrt(3) = 5.7735 m (a missing /2 would give 17.3 m).
+    assert_allclose(half_side(10.0, aperture_deg=60.0), 5.7735027, atol=1e-6)  # 1 um
     sq = footprint_polygons(np.array([[5.0, 5.0, 4.0]]), aperture_deg=90.0)[0]
     assert_allclose(sq.bounds, (1.0, 1.0, 9.0, 9.0))
 
@@ -87,25 +90,54 @@ def test_bandwidth_field_is_seeded_uniform_and_continuous():
     x = np.linspace(0, 160, 2001)
     b = f1(x, np.full_like(x, 37.0))
     assert np.max(np.abs(np.diff(b))) <= 4500 * 2 * (x[1] - x[0]) / 25 + 1e-9
-    nearest = BandwidthField(f1.values, 0, 0, 25.0, "nearest")
-    assert set(np.unique(nearest(x, np.full_like(x, 37.0)))) <= set(f1.values.ravel())
+    # Bilinear at a cell centre is the mean of its four corners; halfway along a cell side the
+    # mean of its two ends (values[iy, ix]: y picks the row).
+    v = f1.values
+    assert_allclose(f1(np.array([12.5]), np.array([12.5])), v[:2, :2].mean())
+    assert_allclose(f1(np.array([25.0]), np.array([62.5])), (v[2, 1] + v[3, 1]) / 2)
+    assert_allclose(f1(np.array([37.5]), np.array([50.0])), (v[2, 1] + v[2, 2]) / 2)
+    nearest = BandwidthField(v, 0, 0, 25.0, "nearest")
+    # (37, 62) m is 1.48 cells in x, 2.48 in y: node (ix, iy) = (1, 2); (38, 62) m rounds to (2, 2).
+    assert_allclose(nearest(np.array([37.0, 38.0]), np.array([62.0, 62.0])), [v[2, 1], v[2, 2]])
 
 
 def test_paths_are_parametrised_by_arc_length():
+    # (path, start, end, point at a quarter of the length), m, from the shapes' geometry.
     paths = [
-        sine_path(x_start=20, x_end=140, y_center=50, amplitude=20, periods=1),
-        semicircle_path(center_x=80, center_y=20, radius=45),
-        road_path(waypoints=np.array([[20, 25], [70, 25], [70, 75], [140, 75]]), corner_radius=15),
+        # The crest y = 50 + 20 m at x = 20 + 120 / 4 m is a quarter of the way by symmetry.
+        (
+            sine_path(x_start=20, x_end=140, y_center=50, amplitude=20, periods=1),
+            [20, 50],
+            [140, 50],
+            [50, 70],
+        ),
+        # Upper half circle, left to right: at a quarter, 45 deg up from the left end.
+        (
+            semicircle_path(center_x=80, center_y=20, radius=45),
+            [35, 20],
+            [125, 20],
+            [80 - 45 / np.sqrt(2), 20 + 45 / np.sqrt(2)],
+        ),
+        (
+            road_path(
+                waypoints=np.array([[20, 25], [70, 25], [70, 75], [140, 75]]), corner_radius=15
+            ),
+            [20, 25],
+            [140, 75],
+            None,
+        ),
     ]
-    assert_allclose(paths[1].length, np.pi * 45, rtol=1e-5)
-    for p in paths:
+    assert_allclose(paths[1][0].length, np.pi * 45, atol=1e-3)  # 1 mm
+    for p, start, end, quarter in paths:
         s = np.linspace(0, p.length, 3001)
         step = np.linalg.norm(np.diff(p.point(s), axis=0), axis=1)
         # Equal arc-length steps give equal chords (to 1 mm on 5 cm steps) at this curvature.
         assert_allclose(step, s[1] - s[0], atol=1e-3)
-        assert_allclose(p.point(0.0), p.start)
-        assert_allclose(p.point(p.length), p.end)
-        assert_allclose(p.point(p.length + 10), p.end)  # clipped
+        assert_allclose(p.point(0.0), start, atol=1e-9)
+        assert_allclose(p.point(p.length), end, atol=1e-9)
+        assert_allclose(p.point(p.length + 10), end, atol=1e-9)  # clipped
+        if quarter is not None:
+            assert_allclose(p.point(p.length / 4), quarter, atol=1e-3)  # 1 mm
 
 
 def test_road_corners_are_tangent_continuous():
@@ -114,17 +146,16 @@ def test_road_corners_are_tangent_continuous():
     headings = np.array([p.heading(x) for x in s])
     turn = np.degrees(np.arccos(np.clip(np.sum(headings[1:] * headings[:-1], axis=1), -1, 1)))
     assert turn.max() < 2.0  # no kink: at most 2 degrees between 0.25 m apart samples
-    # The bend replaces two 15 m legs by a curve longer than their chord 15 sqrt(2).
-    assert 70 + 15 * np.sqrt(2) < p.length < 100
+    # Two 35 m legs and the quadratic Bezier (35, 0) -> (50, 0) -> (50, 15), whose length is
+    # the integral of |B'(t)| = |2 (1 - t) (15, 0) + 2 t (0, 15)| over [0, 1] (24.3484 m).
+    bezier, _ = quad(lambda t: 30 * np.hypot(1 - t, t), 0.0, 1.0, epsabs=1e-12)
+    assert_allclose(p.length, 70 + bezier, atol=1e-3)  # 1 mm
 
 
-def test_single_integrator_twin_conformance():
+def test_twin_conformance_check_accepts_the_twin_and_rejects_a_sign_error():
     from mascot.testing import check_casadi_twin
 
-    check_casadi_twin(
-        single_integrator_step,
-        single_integrator_step_casadi,
-        (3, 3),
-        rng=np.random.default_rng(1),
-        ts=0.1,
-    )
+    kw = dict(rng=np.random.default_rng(1), ts=0.1)
+    check_casadi_twin(single_integrator_step, single_integrator_step_casadi, (3, 3), **kw)
+    with pytest.raises(AssertionError, match="differ"):
+        check_casadi_twin(single_integrator_step, lambda s, u, *, ts: s - ts * u, (3, 3), **kw)

@@ -9,10 +9,20 @@ import matplotlib
 import numpy as np
 import pytest
 import shapely
+from matplotlib.patches import PathPatch
 from PIL import Image
 
-from mascot.plots.animation import save_mission_gif
-from mascot.plots.swarm import recovery_intervals, save_swarm_plots
+from mascot.plots.animation import _burn_footprints, save_mission_gif
+from mascot.plots.swarm import (
+    _ground_triangles,
+    plot_altitude_error,
+    plot_coverage_2d,
+    plot_fov_snapshots,
+    plot_min_distance,
+    plot_xy_coordinates,
+    recovery_intervals,
+    save_swarm_plots,
+)
 from mascot.simulation.results import SwarmResult
 
 matplotlib.use("Agg")
@@ -122,5 +132,117 @@ def test_save_mission_gif_writes_an_animation(result, tmp_path):
     path = save_mission_gif(result, tmp_path / "mission.gif", max_frames=20)
     with Image.open(path) as gif:
         assert gif.format == "GIF"
-        assert 1 < gif.n_frames <= 20
+        assert gif.n_frames == 20  # 300 samples subsampled to exactly max_frames
         assert gif.width > 300 and gif.height > 300
+
+
+def test_gif_raster_covers_the_footprints_to_within_one_cell():
+    """The burnt cells contain every footprint and reach at most one cell diagonal beyond
+    them (compared with the exact shapely union)."""
+    rng = np.random.default_rng(5)
+    centres = rng.uniform(2.0, 18.0, (12, 2))
+    half = rng.uniform(0.3, 2.5, 12)
+    cell = 0.05  # m
+    origin = np.array([-1.0, -2.0])
+    mask = np.zeros((int(25 / cell), int(21 / cell)), bool)  # (ny, nx): y spans 25 m, x 21 m
+    _burn_footprints(mask, origin, cell, centres, half)
+    union = shapely.union_all(
+        shapely.box(*(centres - half[:, None]).T, *(centres + half[:, None]).T)
+    )
+    iy, ix = np.nonzero(mask)
+    cells = shapely.box(
+        origin[0] + ix * cell,
+        origin[1] + iy * cell,
+        origin[0] + (ix + 1) * cell,
+        origin[1] + (iy + 1) * cell,
+    )
+    burnt = shapely.union_all(cells)
+    assert burnt.buffer(1e-9).contains(union)
+    assert union.buffer(cell * np.sqrt(2) + 1e-9).contains(burnt)
+
+
+def test_xy_coordinates_put_x_on_top_y_below_and_shade_the_recovery(result):
+    fig = plot_xy_coordinates(result)
+    for dim, ax in enumerate(fig.axes[:2]):
+        lines = [ln for ln in ax.lines if ln.get_label() in ("leader (0)", "agent 1", "agent 2")]
+        assert len(lines) == 3
+        for i, line in enumerate(lines):
+            np.testing.assert_allclose(line.get_xdata(), result.time)
+            np.testing.assert_allclose(line.get_ydata(), result.positions[:, i, dim])
+        spans = sorted((p.get_x(), p.get_x() + p.get_width()) for p in ax.patches)
+        np.testing.assert_allclose(spans, [(12.0, 16.0), (28.0, 29.9)], atol=1e-9)
+
+
+def test_altitude_error_is_the_decaying_offset_of_the_synthetic_mission(result):
+    # synthetic_result flies z = z_ref + 2 exp(-t / 3 s) (i - 1) m.
+    ax = plot_altitude_error(result).axes[0]
+    lines = [ln for ln in ax.lines if ln.get_label() in ("leader (0)", "agent 1", "agent 2")]
+    assert len(lines) == 3
+    for i, line in enumerate(lines):
+        expected = 2.0 * np.exp(-result.time / 3.0) * (i - 1.0)
+        np.testing.assert_allclose(line.get_ydata(), expected, atol=1e-9)  # 1 nm
+
+
+def test_min_distance_is_the_closest_planar_pair(result):
+    ax = plot_min_distance(result).axes[0]
+    (line,) = [ln for ln in ax.lines if ln.get_label() == "min. pairwise distance"]
+    # Pair by pair in the plane; the agents fly at different altitudes, so a 3-D distance
+    # would differ.
+    xy = result.positions[:, :, :2]
+    pairs = [(0, 1), (0, 2), (1, 2)]
+    brute = np.min([np.hypot(*(xy[:, a] - xy[:, b]).T) for a, b in pairs], axis=0)
+    np.testing.assert_allclose(line.get_ydata(), brute, atol=1e-9)
+    (limit,) = [ln for ln in ax.lines if "R_{safe}" in ln.get_label()]
+    np.testing.assert_allclose(limit.get_ydata(), [2.0, 2.0])  # 2 R_safe, R_safe = 1 m
+
+
+def _signed_area(ring: np.ndarray) -> float:
+    x, y = ring[:, 0], ring[:, 1]
+    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+
+def test_coverage_2d_leaves_holes_open_and_centres_the_bandwidth_pixels(result):
+    # A 20 x 10 m area with a 5 x 4 m hole, and a separate 3 x 6 m patch: 198 m^2.
+    covered = shapely.union_all(
+        [
+            shapely.box(0.0, -5.0, 20.0, 5.0).difference(shapely.box(5.0, -2.0, 10.0, 2.0)),
+            shapely.box(22.0, -3.0, 25.0, 3.0),
+        ]
+    )
+    ax = plot_coverage_2d(result, covered).axes[0]
+    patches = [p for p in ax.patches if isinstance(p, PathPatch)]
+    # Filled with the nonzero rule, the area is the sum of the rings' signed areas: holes
+    # wound the other way subtract (a hole wound like its exterior would be filled: 238 m^2).
+    rings = [r for p in patches for r in p.get_path().to_polygons()]
+    assert sum(_signed_area(r) for r in rings) == pytest.approx(198.0, abs=1e-9)
+    # 10 x 8 nodes over x in [-6, 30] m, y in [-10, 10] m: pixels 4 m by 20/7 m centred on them.
+    (image,) = ax.images
+    np.testing.assert_allclose(image.get_extent(), [-8.0, 32.0, -10 - 10 / 7, 10 + 10 / 7])
+
+
+def test_3d_ground_tiles_cover_the_area_and_not_its_holes():
+    covered = shapely.box(0.0, 0.0, 20.0, 10.0).difference(shapely.box(5.0, 2.0, 10.0, 6.0))
+    triangles = _ground_triangles(covered)
+    area = sum(abs(_signed_area(t[:, :2])) for t in triangles)
+    assert area == pytest.approx(180.0, abs=1e-9)  # 200 - 20 m^2
+    assert all(np.all(t[:, 2] == 0.0) for t in triangles)  # on the ground plane
+    hole = shapely.box(5.0, 2.0, 10.0, 6.0)
+    centroids = shapely.points([t[:, :2].mean(axis=0) for t in triangles])
+    assert not np.any(shapely.contains(hole, centroids))
+
+
+def test_fov_snapshots_pick_the_middle_of_tracking_and_the_widest_recovery(result):
+    legend = [t.get_text() for t in plot_fov_snapshots(result).axes[0].get_legend().get_texts()]
+    # Tracking runs are steps [0, 120) and [160, 280), equally long: the later one's middle,
+    # step (160 + 279) // 2 = 219, t = 21.9 s.
+    assert "tracking, t = 21.9 s" in legend
+    # Recovery: in the longest run, steps [120, 160), the sample where the swarm is widest.
+    (label,) = [t for t in legend if t.startswith("recovery")]
+    k = int(round(float(label.split("t = ")[1].removesuffix(" s")) / TS_S))
+    assert 120 <= k < 160
+    xy = result.positions[:, :, :2]
+    width = np.max(np.linalg.norm(xy[:, :, None] - xy[:, None], axis=-1), axis=(1, 2))
+    assert width[k] == pytest.approx(width[120:160].max(), abs=1e-9)
+    assert width[k] > width[120] + 1.0  # the followers really spread, by over 1 m
+    calm = replace(result, recovery=np.zeros_like(result.recovery))
+    assert "never entered recovery" in plot_fov_snapshots(calm).axes[0].get_title()

@@ -56,14 +56,16 @@ def test_real_day_shapes_and_names(day):
     assert not day.demand_a.flags.writeable
 
 
-def test_real_day_ranges(day):
-    res = day.res_available_a
-    assert np.all(res >= 0) and np.all(res <= day.res_max_a)
-    assert np.all(day.demand_a >= 0)
-    assert abs(day.demand_a.max() - 25.0) < 1e-9
-    assert abs(real_day(demand_peak_a=20.0).demand_a.max() - 20.0) < 1e-9
-    wind = res[:, 2]
-    assert wind.min() >= 0 and wind.max() <= 5.0
+def test_real_day_demand_is_the_household_shape_scaled_to_its_peak(day):
+    # (DayProfiles itself rejects negative currents and RES above rating, see test_validate_*.)
+    assert day.demand_a.max() == pytest.approx(25.0, abs=1e-9)  # 1 nA
+    # Another peak only rescales the same VDI 4655 day: 20 / 25 of every sample.
+    lower = real_day(demand_peak_a=20.0)
+    np.testing.assert_allclose(lower.demand_knots_a, 0.8 * day.demand_knots_a, atol=1e-9)
+    # real_day's documented balance: with a 25 A peak the day's demand charge (about 100 Ah)
+    # matches what the sources can give (about 103 Ah), to 2 Ah.
+    assert day.demand_a.sum() * 1.0 / 3600 == pytest.approx(100.0, abs=2.0)  # Ah, dt = 1 s
+    assert day.res_available_a.sum() * 1.0 / 3600 == pytest.approx(103.0, abs=2.0)
 
 
 def test_real_day_pv_night_and_noon(day):
@@ -101,11 +103,20 @@ def test_real_day_deterministic_and_fast(day):
 def test_real_day_options():
     p = real_day(dt_s=60.0, duration_s=3 * 86400, day_of_year=364, house_type="MFH")
     assert p.knots_s[-1] == 3 * 86400 and p.time_s.shape == (3 * 1440,)
-    assert np.all(p.res_available_a <= p.res_max_a)
+    # day_of_year is honoured: at 6:00 and 19:00 local standard time the sun is up in
+    # Greensboro on 21 June (day 172) and down on 30 December (sunrise ~7:25, sunset ~17:15).
+    june = real_day(dt_s=60.0)
+    for minute in (6 * 60, 19 * 60):
+        assert np.all(june.res_available_a[minute, :2] > 0.1)  # A
+        assert np.all(p.res_available_a[minute, :2] == 0.0)
     same = real_day(pv_azimuth_deg=180.0, pv_max_a=(4.0, 4.0, 4.0), dt_s=60.0)
     assert same.res_names == ("pv1", "pv2", "pv3", "wind")
     np.testing.assert_array_equal(same.res_knots_a[:, 0], same.res_knots_a[:, 2])
-    assert same.res_available_a[:, :3].max() <= 4.0
+    # The PV model is linear in the rating, I = I_max clip(POA / 1000 W/m2, 0, 1): a 10 A unit
+    # at the same orientation gives 10 / 4 of the current, at every knot.
+    rated_10 = real_day(pv_azimuth_deg=180.0, pv_max_a=(10.0,), dt_s=60.0)
+    np.testing.assert_allclose(rated_10.res_knots_a[:, 0], 2.5 * same.res_knots_a[:, 0], atol=1e-9)
+    assert rated_10.res_knots_a[:, 0].max() > 4.0  # so the rating really is what scales it
     short = real_day(dt_s=1e-3, duration_s=3.0)
     assert short.time_s.shape == (3000,)
 
@@ -133,18 +144,22 @@ def test_real_day_bad_arguments(kwargs, name):
 def test_wind_power_curve():
     v = np.array([0.0, 2.9, 3.0, 7.5, 12.0, 20.0, 24.9, 25.0, 30.0])
     f = wind_power_fraction(v)
-    expected_mid = (7.5**3 - 27) / (12**3 - 27)
-    np.testing.assert_allclose(f, [0, 0, 0, expected_mid, 1, 1, 1, 0, 0])
+    # At 7.5 m/s: (421.875 - 27) / (1728 - 27) = 394.875 / 1701 of rated power.
+    np.testing.assert_allclose(f, [0, 0, 0, 0.2321428571, 1, 1, 1, 0, 0], atol=1e-9)
 
 
 # ------------------------------------------------------------------- sampling / evaluation
 
 
-def test_sample_matches_at(day):
-    t, demand, res = day.sample(1.0)
-    d2, r2 = day.at(t)
-    np.testing.assert_array_equal(demand, d2)
-    np.testing.assert_array_equal(res, r2)
+def test_at_is_linear_interpolation_of_the_knots(day):
+    # np.interp per column is an independent implementation of the same piecewise-linear law.
+    t = np.random.default_rng(4).uniform(day.knots_s[0], day.knots_s[-1], 500)
+    d, r = day.at(t)
+    np.testing.assert_allclose(d, np.interp(t, day.knots_s, day.demand_knots_a), atol=1e-9)
+    for j in range(day.n_res):
+        np.testing.assert_allclose(
+            r[:, j], np.interp(t, day.knots_s, day.res_knots_a[:, j]), atol=1e-9
+        )  # 1 nA
     # at the knots the knot values come back exactly
     d3, r3 = day.at(day.knots_s)
     np.testing.assert_array_equal(d3, day.demand_knots_a)
@@ -159,6 +174,8 @@ def test_sample_grid_and_limits():
     t, d, r = p.sample(900.0)
     np.testing.assert_array_equal(t, 900.0 * np.arange(8))
     np.testing.assert_allclose(d, 1.0 + t / 3600.0)
+    # t = 5400 s, halfway between the knots (5, 2) A and (10, 0.5) A of (pv1, wind).
+    np.testing.assert_allclose(r[6], [7.5, 1.25])
     t, _, _ = p.sample(1.0, 10.0, start_s=3600.0)
     np.testing.assert_array_equal(t, 3600.0 + np.arange(10))
     with pytest.raises(ConfigError, match="duration_s"):
@@ -191,12 +208,12 @@ def test_interpolation_stays_within_knot_range(steps, data):
     frac = np.array(data.draw(st.lists(st.floats(0.0, 1.0), min_size=1, max_size=20)))
     t = knots[0] + frac * (knots[-1] - knots[0])
     d, r = p.at(t)
-    i = np.clip(np.searchsorted(knots, t, side="right") - 1, 0, k - 2)
-    lo = np.minimum(demand[i], demand[i + 1])
-    hi = np.maximum(demand[i], demand[i + 1])
-    assert np.all((d >= lo) & (d <= hi))
+    # Linear interpolation (np.interp, independent of the code's search) to 1 nA, and never
+    # outside the knots' range, not even by rounding (the RES bound is a rating).
+    np.testing.assert_allclose(d, np.interp(t, knots, demand), atol=1e-9)
+    np.testing.assert_allclose(r[:, 0], np.interp(t, knots, res[:, 0]), atol=1e-9)
     assert np.all((d >= demand.min()) & (d <= demand.max()))
-    assert np.all((r >= 0) & (r <= 5.0) & (r >= res.min()) & (r <= res.max()))
+    assert np.all((r >= res.min()) & (r <= res.max()))
 
 
 # ---------------------------------------------------------------------------- validation
@@ -242,7 +259,6 @@ def test_synthetic_day_shapes_ranges_modes():
     p = synthetic_day()
     assert p.res_names == ("pv1", "pv2", "wind")
     assert p.res_available_a.shape == (86400, 3)
-    assert np.all(p.res_available_a >= 0) and np.all(p.res_available_a <= p.res_max_a)
     assert abs(p.demand_a.max() - 20.0) < 1e-9
     hour = p.time_s / 3600
     pv = p.res_available_a[:, :2]
@@ -278,7 +294,8 @@ def test_synthetic_day_bad_arguments():
 def test_surplus_day_always_surplus(seed):
     p = surplus_day(seed=seed, dt_s=10.0)
     assert np.all(p.error_a < 0)
-    assert np.all(p.res_available_a <= p.res_max_a)
+    # The wind alone covers the demand (>= 80 % of its 5 A rating against a 3 A peak).
+    assert np.all(p.res_available_a[:, 2] >= p.demand_a)
 
 
 # ----------------------------------------------------------------------------------- CSV

@@ -45,6 +45,24 @@ def test_synchronised_lines_keep_the_guaranteed_separation(pair, s):
     assert dist.min() >= bound * (1 - 1e-9) - 1e-9
 
 
+def test_guaranteed_separation_is_reached_by_crossing_lines():
+    """Two agents 4 m apart go to cells 4 m apart in the perpendicular direction (an optimal
+    assignment: both cost 16 m^2), so (a_i - a_j) . (b_i - b_j) = 0 and the bound D / sqrt(2)
+    is attained halfway: it is tight, not just safe."""
+    a = np.array([[0.0, 0.0], [4.0, 0.0]])
+    b = np.array([[2.0, -2.0], [2.0, 2.0]])
+    bound = guaranteed_separation(a, b)
+    assert bound == pytest.approx(4.0 / np.sqrt(2.0), abs=1e-12)  # 2.83 m
+    s = np.linspace(0.0, 1.0, 1001)[:, None, None]
+    xy = a + s * (b - a)
+    gap = np.linalg.norm(xy[:, 0] - xy[:, 1], axis=-1)
+    assert gap.min() == pytest.approx(bound, abs=1e-9)  # at s = 1/2
+    # The closer of the two pairs sets it: cells only 3 m apart give 3 / sqrt(2).
+    assert guaranteed_separation(a, np.array([[0.0, 5.0], [3.0, 5.0]])) == pytest.approx(
+        3.0 / np.sqrt(2.0), abs=1e-12
+    )
+
+
 def test_reference_moves_the_longest_line_at_the_given_speed():
     a, b = np.array([[0.0, 0.0], [0.0, 10.0]]), np.array([[20.0, 0.0], [0.0, 15.0]])
     r1 = rendezvous_reference(a, b, 1.0, speed_mps=0.5)
