@@ -1,16 +1,19 @@
 """Sensor model of the microgrid controller (`mascot.models.sensors`): quantisation, noise,
 offsets, seeding."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mascot.errors import ConfigError
-from mascot.models.sensors import SensorNoise, SensorParams, quantise, sensor_read
+from mascot.models.sensors import SensorNoise, quantise, sensor_read
 from mascot.scenarios.loading import parse_scenario
+from mascot.scenarios.microgrid_schema import Sensors
 
-P = SensorParams()
+P = Sensors().params()  # the documented defaults
 V_LO, V_LSB, I_LO, I_LSB, TOP = P.quantiser()
 
 
@@ -58,7 +61,7 @@ def test_same_seed_same_draws_and_offsets_have_the_documented_spread():
 def test_sensor_stream_is_not_the_seeded_profiles_stream():
     """The profiles draw from default_rng(seed); the sensors use a SeedSequence child, so the
     two never reuse the same numbers."""
-    noise = SensorNoise(SensorParams(voltage_offset_v=1.0, current_offset_a=1.0), 3, 0)
+    noise = SensorNoise(replace(P, voltage_offset_v=1.0, current_offset_a=1.0), 3, 0)
     assert not np.allclose(noise.offsets, np.random.default_rng(0).standard_normal(4))
 
 

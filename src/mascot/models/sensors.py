@@ -14,9 +14,10 @@ never tested. This module gives the controller realistic readings:
 - offset: one constant per sensor, drawn N(0, offset^2) once per run (calibration residue).
 - noise: white Gaussian, N(0, noise^2), a fresh draw for every reading.
 
-Defaults (`SensorParams()`): 12 bits over 0..60 V (LSB 14.6 mV) with 5 mV noise and 30 mV
-offsets (0.05 % of full scale); currents over +-25 A (LSB 12.2 mA) with 10 mA noise and 20 mA
-offsets, the order of a calibrated shunt or closed-loop Hall sensor with a 12-bit ADC.
+Defaults (scenario section `[sensors]`, `scenarios.microgrid_schema.Sensors`): 12 bits over
+0..60 V (LSB 14.6 mV) with 5 mV noise and 30 mV offsets (0.05 % of full scale); currents over
++-25 A (LSB 12.2 mA) with 10 mA noise and 20 mA offsets, the order of a calibrated shunt or
+closed-loop Hall sensor with a 12-bit ADC.
 
 Randomness is explicit: `SensorNoise` draws from a `numpy.random.Generator` built from a
 `SeedSequence` child of the scenario seed (so the sensor draws never share a stream with the
@@ -49,13 +50,13 @@ class SensorParams:
     current_offset_a : A, standard deviation of each current sensor's constant offset
     """
 
-    bits: int = 12
-    voltage_full_scale_v: float = 60.0
-    voltage_noise_v: float = 0.005
-    voltage_offset_v: float = 0.03
-    current_full_scale_a: float = 25.0
-    current_noise_a: float = 0.01
-    current_offset_a: float = 0.02
+    bits: int
+    voltage_full_scale_v: float
+    voltage_noise_v: float
+    voltage_offset_v: float
+    current_full_scale_a: float
+    current_noise_a: float
+    current_offset_a: float
 
     @property
     def top_code(self) -> int:
