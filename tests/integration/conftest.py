@@ -65,29 +65,6 @@ def mascot(mascot_argv: Callable[..., list[str]], cli_env: dict[str, str]) -> Ru
 
 
 @pytest.fixture(scope="session")
-def run_bad_input(mascot: RunMascot) -> Callable[..., str]:
-    """`mascot run SCENARIO --set ...` must fail as bad input: exit 2, one line on stderr
-    starting with "error:" and naming every word given, no traceback, no output folder (not
-    even the hidden staging one). Returns the line."""
-
-    def check(scenario: Path, sets: list[str], words: list[str], tmp_path: Path) -> str:
-        args: list[str | Path] = ["run", scenario, "--out", tmp_path / "run", "--quiet"]
-        for item in sets:
-            args += ["--set", item]
-        proc = mascot(*args, cwd=tmp_path)
-        assert "Traceback" not in proc.stderr, proc.stderr
-        assert proc.returncode == 2, proc.stderr
-        line = proc.stderr.strip()
-        assert "\n" not in line and line.startswith("error:"), line
-        for word in words:
-            assert word in line, (word, line)
-        assert not (tmp_path / "run").exists() and not list(tmp_path.glob(".run.*"))
-        return line
-
-    return check
-
-
-@pytest.fixture(scope="session")
 def run_study() -> Callable[..., tuple[dict, dict[str, dict]]]:
     """`run_study(name, out, quick=...)` runs `mascot reproduce <name>` into `out` and returns
     its summary and every run's metrics (by run label)."""

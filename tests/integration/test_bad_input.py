@@ -220,6 +220,178 @@ CASES = {
         SCEN, CH8, ('grid.sources.names=["a","b","c"]',), words=("grid.sources.names",)
     ),  # fmt: skip
     "mg-animate": Case(("run",), CH8, args=("--animate",), words=("--animate",)),
+    # ---- more ch. 7 and ch. 8 keys
+    "mg-gain": Case(
+        SCEN,
+        "ch8_example1_day",
+        ("consensus.gain=0.3",),
+        words=("consensus.gain", "1/D_max", "0.25"),
+    ),
+    "mg-disconnected": Case(
+        SCEN,
+        "ch8_example1_day",
+        ('consensus.graph="custom"', "consensus.edges=[[0,1],[2,3],[3,4]]"),
+        words=("consensus.graph", "connected"),
+    ),
+    "mg-capacity-0": Case(
+        SCEN,
+        "ch8_example1_day",
+        ("grid.batteries.capacity_ah=[50,0,150,200,250]",),
+        words=("capacity_ah",),
+    ),
+    "mg-soc0-above-1": Case(
+        SCEN, "ch8_example1_day", ("grid.batteries.soc0=[0.9,1.2,0.7,0.8,0.6]",), words=("soc0",)
+    ),
+    "mg-lengths": Case(
+        SCEN, "ch8_example1_day", ("grid.batteries.soc0=[0.9,0.5]",), words=("soc0", "capacity_ah")
+    ),
+    "mg-src-lengths": Case(
+        SCEN,
+        "ch8_example1_day",
+        ("grid.sources.max_current_a=[10,10]",),
+        words=("max_current_a", "names"),
+    ),
+    "mg-ring-of-2": Case(
+        SCEN,
+        "ch8_example1_day",
+        ('consensus.graph="ring"', "grid.batteries.capacity_ah=[1,2]", "grid.batteries.soc0=[0,1]"),
+        words=("consensus.graph", "ring"),
+    ),
+    "mg-pi": Case(
+        SCEN,
+        "ch8_example3_converter",
+        ('converter.filter="slow"',),
+        words=("converter.ki", "unstable", "margin"),
+    ),
+    "mg-old-name": Case(
+        SCEN,
+        "ch8_example3_converter",
+        ('converter.filter="thesis_slow"',),
+        words=("converter.filter", "'slow'"),
+    ),
+    "mg-too-long": Case(
+        SCEN,
+        "ch8_example3_converter",
+        ("simulation.duration_s=10",),
+        words=("simulation.duration_s", "3.5 s"),
+    ),
+    "mg-no-file": Case(
+        SCEN, "ch8_example1_day", ('profiles.source="file"',), words=("profiles.file",)
+    ),
+    "mg-missing-file": Case(
+        SCEN,
+        "ch8_example1_day",
+        ('profiles.source="file"', 'profiles.file="nope.csv"'),
+        words=("profiles.file", "not found"),
+    ),
+    "mg-dt-above-duration-2": Case(
+        SCEN,
+        "ch8_example1_day",
+        ("simulation.dt_s=600", "simulation.duration_s=300"),
+        words=("simulation.dt_s", "simulation.duration_s", "at least one"),
+    ),
+    "mg-absurd": Case(
+        SCEN,
+        "ch8_example1_day",
+        ("simulation.duration_s=1e12",),
+        words=("simulation.duration_s", "31536000"),
+    ),
+    "mg-trace-too-big": Case(
+        SCEN,
+        "ch8_example1_day",
+        ("simulation.duration_s=31536000",),
+        words=("simulation.duration_s", "GiB", "simulation.dt_s"),
+    ),
+    "mg-converter-trace-too-big": Case(
+        SCEN,
+        "ch8_example3_converter",
+        ("simulation.duration_s=86400",),
+        words=("simulation.duration_s", "GiB", "simulation.record_every"),
+    ),
+    "mg-window-fills-the-step": Case(
+        SCEN,
+        "ch8_example1_day",
+        ("grid.signalling_window_s=1.0",),
+        words=("grid.signalling_window_s", "simulation.dt_s"),
+    ),
+    "mg-sensor-range": Case(
+        SCEN,
+        "ch8_example1_day",
+        ("sensors.enabled=true", "sensors.voltage_full_scale_v=40"),
+        words=("sensors.voltage_full_scale_v", "grid.v_nom_v"),
+    ),
+    "mg-bool": Case(
+        SCEN,
+        "ch8_example1_day",
+        ("sensors.current_noise_a=true",),
+        words=("sensors.current_noise_a", "true/false"),
+    ),
+    "mg-bits": Case(SCEN, "ch8_example1_day", ("sensors.bits=40",), words=("sensors.bits", "24")),
+    "mg-gain-10": Case(
+        SCEN,
+        "ch8_example2_mode4",
+        (
+            "grid.batteries.capacity_ah=[10,20,30,40,50,60,70,80,90,100]",
+            "grid.batteries.soc0=[0.5,0.5,0.5,0.5,0.5,0.5,0.5,0.5,0.5,0.5]",
+            "consensus.gain=0.2",
+        ),
+        words=("consensus.gain", "0.1111"),
+    ),
+    "mg-gain-word": Case(
+        SCEN,
+        "ch8_example1_day",
+        ('consensus.gain="big"',),
+        words=('consensus.gain: must be a number > 0 or "auto"',),
+    ),
+    "mg-enabled-number": Case(
+        SCEN,
+        "ch8_example1_day",
+        ("voltage_regulation.enabled=1",),
+        words=('voltage_regulation.enabled: must be true, false or "auto", got 1',),
+    ),
+    "grid-0": Case(
+        SCEN,
+        "ch7_grid_n9",
+        ("grid.cells=[[0,0],[1,1]]",),
+        words=("grid.cells", "(1, 1)", "missing (0, 1), (1, 0)", "rule 2"),
+    ),
+    "grid-1": Case(
+        SCEN,
+        "ch7_grid_n9",
+        ("grid.cells=[[0,0],[0,1],[0,1]]",),
+        words=("grid.cells", "listed twice"),
+    ),
+    "grid-2": Case(
+        SCEN,
+        "ch7_grid_n9",
+        ("grid.cells=[[0,0],[-1,0],[-1,1]]",),
+        words=("grid.cells", "missing (0, 1)", "rule 5"),
+    ),
+    "grid-3": Case(SCEN, "ch7_grid_n9", ("grid.kp=0",), words=("grid.kp", "greater than 0")),
+    "grid-4": Case(SCEN, "ch7_grid_n9", ("grid.kd=-1",), words=("grid.kd", "greater than 0")),
+    "grid-5": Case(SCEN, "ch7_grid_n9", ("grid.m_mps=0",), words=("grid.m_mps", "greater than 0")),
+    "grid-6": Case(
+        SCEN,
+        "ch7_grid_n9",
+        ("grid.gamma_m=-0.5",),
+        words=("grid.gamma_m", "greater than or equal to 0"),
+    ),
+    "grid-7": Case(
+        SCEN, "ch7_grid_n9", ("path.speed_mps=1.2",), words=("path.speed_mps", "grid.m_mps")
+    ),
+    "grid-8": Case(
+        SCEN,
+        "ch7_grid_n9",
+        ("grid.start=random", "grid.start_min_separation_m=3"),
+        words=("start_min_separation_m",),
+    ),
+    "grid-9": Case(
+        SCEN,
+        "ch7_grid_n9",
+        ("grid.start=random", "grid.start_box_m=5"),
+        words=("grid.start_box_m",),
+    ),
+    "grid-10": Case(SCEN, "ch7_grid_n9", ("grid.corner_rule=wild",), words=("grid.corner_rule",)),
     # ---- comparisons
     "cmp-duplicate-labels": Case(
         ("compare", "validate"), ("dup.toml", DUPLICATE_LABELS), words=("label", "grid")

@@ -145,29 +145,6 @@ def test_comparison_refuses_different_ground(tmp_path):
         load_comparison(tmp_path / "c.toml")
 
 
-@pytest.mark.parametrize(
-    ("sets", "words"),
-    [
-        (
-            ["grid.cells=[[0,0],[1,1]]"],
-            ["grid.cells", "(1, 1)", "missing (0, 1), (1, 0)", "rule 2"],
-        ),
-        (["grid.cells=[[0,0],[0,1],[0,1]]"], ["grid.cells", "listed twice"]),
-        (["grid.cells=[[0,0],[-1,0],[-1,1]]"], ["grid.cells", "missing (0, 1)", "rule 5"]),
-        (["grid.kp=0"], ["grid.kp", "greater than 0"]),
-        (["grid.kd=-1"], ["grid.kd", "greater than 0"]),
-        (["grid.m_mps=0"], ["grid.m_mps", "greater than 0"]),
-        (["grid.gamma_m=-0.5"], ["grid.gamma_m", "greater than or equal to 0"]),
-        (["path.speed_mps=1.2"], ["path.speed_mps", "grid.m_mps"]),
-        (["grid.start=random", "grid.start_min_separation_m=3"], ["start_min_separation_m"]),
-        (["grid.start=random", "grid.start_box_m=5"], ["grid.start_box_m"]),
-        (["grid.corner_rule=wild"], ["grid.corner_rule"]),
-    ],
-)
-def test_bad_grid_input(run_bad_input, tmp_path, sets, words):
-    run_bad_input(GRID, sets, words, tmp_path)
-
-
 def test_validate_names_the_missing_neighbour(mascot, tmp_path):
     proc = mascot("validate", GRID, "--set", "grid.cells=[[0,0],[0,-1],[1,-1]]", cwd=tmp_path)
     assert proc.returncode == 2 and "missing (1, 0)" in proc.stderr and "rule 3" in proc.stderr

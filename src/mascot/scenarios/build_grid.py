@@ -19,11 +19,11 @@ __all__ = ["build_grid_mission", "check_grid"]
 
 
 def check_grid(sc: SwarmGridScenario) -> None:
-    """Every check beyond the schema: the path lies in the area, and the grid's agents start
-    at least 2 r_safe apart (the random start is checked by the schema's separation)."""
-    check_path(sc)
+    """Every check beyond the schema: the path lies in the area, a random start can be drawn
+    in its box, and the grid's agents start at least 2 r_safe apart (a random start keeps its
+    own separation, checked by the schema)."""
+    mission = build_grid_mission(sc)  # draws the random start, refused if it cannot be
     if sc.grid.start == "grid":
-        mission = build_grid_mission(sc)
         check_start_separation(
             mission.grid_at_start(), 2 * sc.grid.r_safe_m, "grid.gamma_m",
             "lower it or start higher (grid.initial_altitude_m)",
