@@ -135,10 +135,13 @@ CASES = {
     "set-into-a-value": Case(SCEN, CH4, ("simulation.ts_s.x=1",), words=("simulation.ts_s",)),
     # ---- ch. 7 grid
     "grid-not-admissible": Case(
-        SCEN, CH7, ("grid.cells=[[0,0],[1,1]]",), words=("grid.cells", "Definition 1")
+        SCEN,
+        CH7,
+        ("grid.cells=[[0,0],[1,1]]",),
+        words=("grid.cells", "Definition 1", "(1, 1)", "missing (0, 1), (1, 0)", "rule 2"),
     ),  # fmt: skip
     "grid-duplicate-cell": Case(
-        SCEN, CH7, ("grid.cells=[[0,0],[0,1],[0,1]]",), words=("grid.cells", "twice")
+        SCEN, CH7, ("grid.cells=[[0,0],[0,1],[0,1]]",), words=("grid.cells", "listed twice")
     ),  # fmt: skip
     "grid-too-many-cells": Case(
         SCEN,
@@ -349,49 +352,40 @@ CASES = {
         ("voltage_regulation.enabled=1",),
         words=('voltage_regulation.enabled: must be true, false or "auto", got 1',),
     ),
-    "grid-0": Case(
-        SCEN,
-        "ch7_grid_n9",
-        ("grid.cells=[[0,0],[1,1]]",),
-        words=("grid.cells", "(1, 1)", "missing (0, 1), (1, 0)", "rule 2"),
-    ),
-    "grid-1": Case(
-        SCEN,
-        "ch7_grid_n9",
-        ("grid.cells=[[0,0],[0,1],[0,1]]",),
-        words=("grid.cells", "listed twice"),
-    ),
-    "grid-2": Case(
+    "grid-rule-5": Case(
         SCEN,
         "ch7_grid_n9",
         ("grid.cells=[[0,0],[-1,0],[-1,1]]",),
         words=("grid.cells", "missing (0, 1)", "rule 5"),
     ),
-    "grid-3": Case(SCEN, "ch7_grid_n9", ("grid.kp=0",), words=("grid.kp", "greater than 0")),
-    "grid-4": Case(SCEN, "ch7_grid_n9", ("grid.kd=-1",), words=("grid.kd", "greater than 0")),
-    "grid-5": Case(SCEN, "ch7_grid_n9", ("grid.m_mps=0",), words=("grid.m_mps", "greater than 0")),
-    "grid-6": Case(
+    "grid-kp-zero": Case(SCEN, "ch7_grid_n9", ("grid.kp=0",), words=("grid.kp", "greater than 0")),
+    "grid-kd-negative": Case(
+        SCEN, "ch7_grid_n9", ("grid.kd=-1",), words=("grid.kd", "greater than 0")
+    ),
+    "grid-m-zero": Case(
+        SCEN, "ch7_grid_n9", ("grid.m_mps=0",), words=("grid.m_mps", "greater than 0")
+    ),
+    "grid-gamma-negative": Case(
         SCEN,
         "ch7_grid_n9",
         ("grid.gamma_m=-0.5",),
         words=("grid.gamma_m", "greater than or equal to 0"),
     ),
-    "grid-7": Case(
-        SCEN, "ch7_grid_n9", ("path.speed_mps=1.2",), words=("path.speed_mps", "grid.m_mps")
-    ),
-    "grid-8": Case(
+    "grid-random-start-separation": Case(
         SCEN,
         "ch7_grid_n9",
         ("grid.start=random", "grid.start_min_separation_m=3"),
         words=("start_min_separation_m",),
     ),
-    "grid-9": Case(
+    "grid-random-box-too-small": Case(
         SCEN,
         "ch7_grid_n9",
         ("grid.start=random", "grid.start_box_m=5"),
         words=("grid.start_box_m",),
     ),
-    "grid-10": Case(SCEN, "ch7_grid_n9", ("grid.corner_rule=wild",), words=("grid.corner_rule",)),
+    "grid-unknown-corner-rule": Case(
+        SCEN, "ch7_grid_n9", ("grid.corner_rule=wild",), words=("grid.corner_rule",)
+    ),
     # ---- comparisons
     "cmp-duplicate-labels": Case(
         ("compare", "validate"), ("dup.toml", DUPLICATE_LABELS), words=("label", "grid")

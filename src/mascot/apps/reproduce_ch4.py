@@ -3,6 +3,7 @@ safety filter (`ch4`); the RTI closed loop against the converged one (`ch4-backe
 
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -83,8 +84,7 @@ def ch4_summary(results: dict[str, dict], out_dir: Path) -> dict:
     """The study's numbers (what the blocks print) and the summary figure."""
     from mascot.plots.coverage import plot_ch4_summary
 
-    def series(prefix: str, key: str) -> list[float]:
-        return over_seeds(results, prefix, key)
+    series = partial(over_seeds, results)  # series(label prefix, metrics key)
 
     area, norm, eta, eta_off = {}, {}, {}, {}
     for p in PATHS:
