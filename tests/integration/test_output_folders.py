@@ -12,6 +12,10 @@ from mascot.scenarios.registry import EXPERIMENTS_DIR
 
 SCENARIO = EXPERIMENTS_DIR / "ch4_sine_n5.toml"
 SHORT = ["--no-plots", "--quiet", "--set", "simulation.max_time_s=2", "--set", "swarm.n_agents=2"]
+# A 1,500 s mission at 0.1 m/s: far from its end when the signal comes, even on a fast machine
+# (at 0.7 m/s, 7 s of work locally, one CI run had finished and swapped its folder in by 4 s).
+LONG = ["--set", "swarm.n_agents=6", "--set", "path.speed_mps=0.1",
+        "--set", "simulation.max_time_s=3000"]  # fmt: skip
 
 
 def tree(folder: Path) -> set[str]:
@@ -83,14 +87,14 @@ def test_an_interrupted_run_leaves_the_old_folder_and_no_staging(
     assert mascot("run", SCENARIO, "--out", out, *SHORT, cwd=tmp_path).returncode == 0
     before = {p: p.read_bytes() for p in out.iterdir()}
     proc = subprocess.Popen(
-        mascot_argv("run", SCENARIO, "--out", out, "--no-plots", "--set", "swarm.n_agents=6"),
+        mascot_argv("run", SCENARIO, "--out", out, "--no-plots", *LONG),
         cwd=tmp_path,
         env=cli_env,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
-    time.sleep(4.0)  # imports done, the 900 s mission (about 7 s of work) under way
+    time.sleep(4.0)  # imports done, the mission (about a minute of work) under way
     assert proc.poll() is None, "the run ended before the signal"
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
