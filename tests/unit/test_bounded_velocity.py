@@ -82,7 +82,7 @@ def test_theorem_bounded_velocity_and_convergence(kp, kd, m, x0, v_frac, xr):
 def test_a_moving_reference_is_trailed_by_the_predicted_lag(frac, kp, kd):
     """pursuit_lag: a ramp reference at speed v < M is tracked at speed v, trailing by
     (K_d / K_p) tan^2(pi v / 2M) / v once the transient has died out."""
-    from mascot.simulation.grid_mission import pursuit_lag
+    from mascot.controllers.bounded_velocity import pursuit_lag
 
     m = 1.0
     v = frac * m

@@ -9,12 +9,36 @@ from mascot.metrics.formation import coverage_gaps
 from mascot.planners.grid_formation import (
     GridLayout,
     formation_offsets,
-    grid_references,
+    grid_reference,
     required_neighbours,
 )
 
 SQUARE = [(i, j) for i in (-1, 0, 1) for j in (-1, 0, 1)]
 GEOM_TOL_M = 1e-9  # the rules are exact arithmetic on positions: round-off only
+
+
+def grid_references(layout, xy, d, leader_ref, *, gamma, corner_rule="blend"):
+    """Every agent's `grid_reference` from the positions (N, 2) and half sides (N,)."""
+    d = np.broadcast_to(np.asarray(d, dtype=float), (layout.n_agents,))
+
+    def state(j):
+        return None if j < 0 else (xy[j, 0], xy[j, 1], d[j])
+
+    return np.array(
+        [
+            grid_reference(
+                layout,
+                a,
+                d[a],
+                state(layout.h[a]),
+                state(layout.v[a]),
+                leader_ref,
+                gamma=gamma,
+                corner_rule=corner_rule,
+            )
+            for a in range(layout.n_agents)
+        ]
+    )
 
 
 def grown_grid(extra) -> list[tuple[int, int]]:

@@ -11,7 +11,7 @@ from scipy.integrate import quad
 
 from mascot.environment.bandwidth import BandwidthField, reference_altitude
 from mascot.models.camera import footprint_polygons, half_side, swept_footprints
-from mascot.models.uav import single_integrator_step, single_integrator_step_casadi
+from mascot.models.dynamics import DoubleIntegrator, SingleIntegrator
 from mascot.planners.paths import road_path, semicircle_path, sine_path
 
 finite = st.floats(-100, 100, allow_nan=False)
@@ -20,16 +20,27 @@ finite = st.floats(-100, 100, allow_nan=False)
 @settings(max_examples=50, deadline=None)
 @given(st.lists(finite, min_size=6, max_size=6), st.floats(0.01, 1.0))
 def test_single_integrator_numpy_and_casadi_agree_on_hypothesis_draws(values, ts):
+    model = SingleIntegrator(ts)
     s, u = np.array(values[:3]), np.array(values[3:])
     sym_s, sym_u = ca.SX.sym("s", 3), ca.SX.sym("u", 3)
-    f = ca.Function("f", [sym_s, sym_u], [single_integrator_step_casadi(sym_s, sym_u, ts=ts)])
-    assert_allclose(np.asarray(f(s, u)).ravel(), single_integrator_step(s, u, ts=ts), atol=1e-12)
+    f = ca.Function("f", [sym_s, sym_u], [model.step_casadi(sym_s, sym_u)])
+    assert_allclose(np.asarray(f(s, u)).ravel(), model.step(s, u), atol=1e-12)
 
 
 def test_single_integrator_is_eq_4_1():
-    assert_allclose(
-        single_integrator_step([1.0, 2.0, 3.0], [1.0, -1.0, 0.5], ts=0.1), [1.1, 1.9, 3.05]
-    )
+    assert_allclose(SingleIntegrator(0.1).step([1.0, 2.0, 3.0], [1.0, -1.0, 0.5]), [1.1, 1.9, 3.05])
+
+
+def test_double_integrator_is_exact_for_a_held_acceleration():
+    """(7.1) under a constant u for 1 s in 100 steps lands where p0 + v0 t + u t^2 / 2 says."""
+    model = DoubleIntegrator(0.01)
+    x = np.array([[1.0, -2.0, 6.0, 0.5, 0.0, -0.1]])
+    u = np.array([[0.2, -0.4, 0.05]])
+    for _ in range(100):
+        x = model.step(x, u)
+    p0, v0 = np.array([1.0, -2.0, 6.0]), np.array([0.5, 0.0, -0.1])
+    assert_allclose(x[0, :3], p0 + v0 + 0.5 * u[0], atol=1e-12)
+    assert_allclose(x[0, 3:], v0 + u[0], atol=1e-12)
 
 
 def test_footprint_side_is_eq_4_8():
@@ -152,10 +163,16 @@ def test_road_corners_are_tangent_continuous():
     assert_allclose(p.length, 70 + bezier, atol=1e-3)  # 1 mm
 
 
-def test_twin_conformance_check_accepts_the_twin_and_rejects_a_sign_error():
+def test_twin_conformance_check_accepts_both_twins_and_rejects_a_sign_error():
     from mascot.testing import check_casadi_twin
 
-    kw = dict(rng=np.random.default_rng(1), ts=0.1)
-    check_casadi_twin(single_integrator_step, single_integrator_step_casadi, (3, 3), **kw)
+    rng = np.random.default_rng(1)
+    check_casadi_twin(SingleIntegrator(0.1), rng=rng)
+    check_casadi_twin(DoubleIntegrator(0.01), rng=rng)
+
+    class SignError(SingleIntegrator):
+        def step_casadi(self, x, u):
+            return x - self.ts * u
+
     with pytest.raises(AssertionError, match="differ"):
-        check_casadi_twin(single_integrator_step, lambda s, u, *, ts: s - ts * u, (3, 3), **kw)
+        check_casadi_twin(SignError(0.1), rng=rng)

@@ -22,6 +22,9 @@ def test_top_level_all_is_exact():
         "plots",
         "scenarios",
         "apps",
+        "studies",
+        "runtime",
+        "systems",
         "testing",
     }
     assert public <= set(mascot.__all__)

@@ -9,10 +9,10 @@ from hypothesis import strategies as st
 
 from mascot.errors import ConfigError
 from mascot.planners.rendezvous import (
+    RendezvousLines,
     assign_cells,
     guaranteed_separation,
     random_start,
-    rendezvous_reference,
 )
 
 points = st.integers(2, 6).flatmap(
@@ -65,10 +65,13 @@ def test_guaranteed_separation_is_reached_by_crossing_lines():
 
 def test_reference_moves_the_longest_line_at_the_given_speed():
     a, b = np.array([[0.0, 0.0], [0.0, 10.0]]), np.array([[20.0, 0.0], [0.0, 15.0]])
-    r1 = rendezvous_reference(a, b, 1.0, speed_mps=0.5)
+    lines = RendezvousLines(a, b, speed_mps=0.5)
+    r1 = lines.point(1.0)
     assert np.linalg.norm(r1[0] - a[0]) == pytest.approx(0.5)
     assert np.linalg.norm(r1[1] - a[1]) == pytest.approx(0.125)  # same s = 1/40
-    np.testing.assert_allclose(rendezvous_reference(a, b, 1e3, speed_mps=0.5), b)
+    np.testing.assert_array_equal(lines.point(1.0, 1), r1[1])  # one agent's own row
+    assert lines.duration_s == pytest.approx(40.0)  # 20 m at 0.5 m/s
+    np.testing.assert_allclose(lines.point(1e3), b)
 
 
 def test_random_start_keeps_its_separation_and_fails_clearly():

@@ -72,9 +72,7 @@ def _swarm_simulate(sc: SwarmPathScenario, progress: ProgressCallback | None):
 
     mission = build_swarm_mission(sc)
     result = mission.run(progress)
-    metrics = swarm_metrics(
-        result, actuation_edges=mission.actuation_edges, transient_s=sc.metrics.transient_s
-    )
+    metrics = swarm_metrics(result, transient_s=sc.metrics.transient_s)
     return result, metrics
 
 
@@ -102,13 +100,7 @@ def _grid_simulate(sc: SwarmGridScenario, progress: ProgressCallback | None):
     from mascot.scenarios.build_grid import build_grid_mission
 
     result = build_grid_mission(sc).run(progress)
-    metrics = grid_metrics(
-        result,
-        sample_s=sc.metrics.sample_s,
-        kp=sc.grid.kp,
-        kd=sc.grid.kd,
-        path_speed_mps=sc.path_speed_mps,
-    )
+    metrics = grid_metrics(result, sample_s=sc.metrics.sample_s)
     return result, metrics
 
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["bounded_velocity_control", "lyapunov", "to_xi"]
+__all__ = ["bounded_velocity_control", "lyapunov", "pursuit_lag", "to_xi"]
 
 _INSIDE = 1.0 - 1e-12
 
@@ -38,10 +38,13 @@ def bounded_velocity_control(
     position, reference m; velocity m/s (|v| < m); kp 1/s^2 > 0; kd 1/s > 0; m m/s > 0.
     """
     a = np.pi / (2.0 * m)
-    v = np.clip(np.asarray(velocity, dtype=float), -_INSIDE * m, _INSIDE * m)
+    # np.minimum/np.maximum and the inlined np.sinc: the same arithmetic as np.clip and
+    # np.sinc without their Python wrappers, which cost more than the law on one agent's 3 axes.
+    v = np.minimum(np.maximum(np.asarray(velocity, dtype=float), -_INSIDE * m), _INSIDE * m)
     av = a * v
     c, s = np.cos(av), np.sin(av)
-    v_over_tan = c / (a * np.sinc(av / np.pi))  # v / tan(a v), = 2M/pi at v = 0
+    y = np.pi * np.where(av == 0, 1.0e-20, av / np.pi)
+    v_over_tan = c / (a * (np.sin(y) / y))  # v / tan(a v) = c / (a sinc), = 2M/pi at v = 0
     error = np.asarray(position, dtype=float) - np.asarray(reference, dtype=float)
     return -kd * (2.0 * m / np.pi) * s * c - (2.0 * m / np.pi) * kp * c * c * v_over_tan * error
 
@@ -57,3 +60,15 @@ def lyapunov(position, velocity, reference, *, kp: float, m: float) -> np.ndarra
     """V = xi_2^2 / 2 + K_p (xi_1 - xi_1^r)^2 / 2, Eq. (7.32); non-increasing along (7.27)."""
     xi1, xi2 = to_xi(position, velocity, m=m)
     return 0.5 * xi2**2 + 0.5 * kp * (xi1 - np.asarray(reference, dtype=float)) ** 2
+
+
+def pursuit_lag(speed_mps: float, *, kp: float, kd: float, m: float) -> float:
+    """Steady distance, m, by which (7.27) trails a reference moving at constant `speed_mps`.
+
+    Setting u = 0 at v = speed in (7.27) gives e = (K_d / K_p) tan^2(pi v / 2M) / v. A follower
+    trails its neighbour by this much on top of the gamma it was asked for, so the agents behind
+    the leader detach once it exceeds gamma (see docs/thesis-notes.md).
+    """
+    if speed_mps <= 0:
+        return 0.0
+    return kd / kp * np.tan(np.pi * speed_mps / (2 * m)) ** 2 / speed_mps

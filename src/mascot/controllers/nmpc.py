@@ -120,19 +120,33 @@ class RtiSolver:
             ],
         )
         self._n_g = int(problem.g.numel())
+        # Evaluate into preallocated arrays (CasADi's buffer interface): converting seven DM
+        # outputs to NumPy cost more than the QP solve itself. Dense outputs are column-major.
+        self._w0 = np.zeros(problem.n_w)
+        self._p = np.zeros(problem.n_p)
+        self._buffer, self._evaluate = self._qp_data.buffer()
+        self._buffer.set_arg(0, memoryview(self._w0))
+        self._buffer.set_arg(1, memoryview(self._p))
+        self._out = []
+        for j in range(self._qp_data.n_out()):
+            rows, cols = self._qp_data.size_out(j)
+            flat = np.zeros(rows * cols)
+            self._buffer.set_res(j, memoryview(flat))
+            self._out.append(flat.reshape((rows, cols), order="F"))
         self._qp = piqp.DenseSolver()
         self._qp.settings.verbose = False
         self._qp.settings.compute_timings = False
         self._ready = False
 
     def solve(self, w0: np.ndarray, p: np.ndarray) -> SolveResult:
-        hess, grad, jac, lo, hi, lbw, ubw = (
-            np.asarray(x, dtype=float) for x in self._qp_data(w0, p)
-        )
+        self._w0[:] = w0
+        self._p[:] = p
+        self._evaluate()
+        hess, grad, jac, lo, hi, lbw, ubw = self._out
         args = {
-            "P": np.asfortranarray(hess),
+            "P": hess,
             "c": grad.ravel(),
-            "G": np.asfortranarray(jac),
+            "G": jac,
             "h_l": lo.ravel(),
             "h_u": hi.ravel(),
             "x_l": lbw.ravel(),

@@ -71,4 +71,7 @@ def reference_altitude(
     S = (z_max - z_min) / (b_max - b_min): monotone, saturated, continuous.
     """
     slope = (z_max - z_min) / (b_max - b_min)
-    return np.clip(slope * np.asarray(b, dtype=float) + z_max - slope * b_max, z_min, z_max)
+    # minimum(maximum()) is np.clip without its Python wrapper: agents call this per sample.
+    return np.minimum(
+        np.maximum(slope * np.asarray(b, dtype=float) + z_max - slope * b_max, z_min), z_max
+    )

@@ -10,10 +10,10 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
-from mascot.metrics.formation import circularity, coverage_gaps
+from mascot.metrics.communication import communication_metrics
+from mascot.metrics.formation import circularity, coverage_gaps, detachment_ratios
 from mascot.models.camera import swept_footprints
 from mascot.simulation.results import SwarmResult
-from mascot.simulation.swarm import detachment_ratios
 
 __all__ = [
     "TIMING_KEYS",
@@ -67,9 +67,7 @@ def rising_edges(flags: np.ndarray) -> int:
     return int(np.sum(f[1:] & ~f[:-1]))
 
 
-def swarm_metrics(
-    result: SwarmResult, *, actuation_edges: np.ndarray, transient_s: float
-) -> dict[str, object]:
+def swarm_metrics(result: SwarmResult, *, transient_s: float) -> dict[str, object]:
     """Metrics of a ch. 4 mission (see docs/scenarios.md for the meaning of each key)."""
     covered = covered_region(result)
     xmin, ymin, xmax, ymax = result.area_bounds
@@ -77,7 +75,7 @@ def swarm_metrics(
     err = result.positions[:, :, 2] - result.z_ref
     after = result.time >= transient_s
     tan_half = np.tan(np.deg2rad(result.aperture_deg) / 2)
-    ratios = detachment_ratios(result.positions, actuation_edges, tan_half)
+    ratios = detachment_ratios(result.positions, result.actuation_edges, tan_half)
     detached = (ratios >= 1.0).any(axis=1) if ratios.size else np.zeros(len(result.time), bool)
     leader_err = np.linalg.norm(result.positions[:, 0, :2] - result.path_ref, axis=1)
     speeds = np.abs(result.inputs)
@@ -127,4 +125,5 @@ def swarm_metrics(
         "solve_ms_median": float(np.median(solve)) if solve.size else None,
         "solve_ms_p95": float(np.percentile(solve, 95)) if solve.size else None,
         "solve_ms_max": float(solve.max()) if solve.size else None,
+        **communication_metrics(result),
     }

@@ -12,7 +12,13 @@ from scipy import ndimage
 
 from mascot.models.camera import footprint_polygons, half_side
 
-__all__ = ["circularity", "coverage_gaps", "mission_samples", "sample_indices"]
+__all__ = [
+    "circularity",
+    "coverage_gaps",
+    "detachment_ratios",
+    "mission_samples",
+    "sample_indices",
+]
 
 _CHUNK = 2048  # samples per block of the gap test, bounds its memory to a few tens of MB
 # Connectivity inside one time slice only: the 3D labelling must not join consecutive samples.
@@ -97,3 +103,16 @@ def mission_samples(result, sample_s: float) -> tuple[np.ndarray, np.ndarray]:
     k0 = getattr(result, "mission_start", 0)
     idx = k0 + sample_indices(len(result.time) - k0, int(round(sample_s / result.ts_s)))
     return result.time[idx] - result.time[k0], result.positions[idx]
+
+
+def detachment_ratios(positions: np.ndarray, edges: np.ndarray, tan_half: float) -> np.ndarray:
+    """rho_ij = ||X_i - X_j||_inf / (R_i + R_j) for each actuation edge (E, 2); shape (..., E).
+
+    rho = 1 when the two square footprints (4.8) just stop overlapping, rho = r (the overlap
+    ratio of (4.15)) at the followers' target distance. The followers' risk of detachment
+    (Sec. 4.3) and the `detached_time_s` metric are both this ratio.
+    """
+    p = np.asarray(positions)
+    a, b = p[..., edges[:, 0], :], p[..., edges[:, 1], :]
+    gap = np.max(np.abs(a[..., :2] - b[..., :2]), axis=-1)
+    return gap / (tan_half * (a[..., 2] + b[..., 2]))

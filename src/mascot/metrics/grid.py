@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+from mascot.controllers.bounded_velocity import pursuit_lag
+from mascot.metrics.communication import communication_metrics
 from mascot.metrics.coverage import (
     finite_or_none,
     min_pairwise_distance,
@@ -17,15 +19,12 @@ from mascot.metrics.coverage import (
     swept_area,
 )
 from mascot.metrics.formation import circularity, coverage_gaps, mission_samples
-from mascot.simulation.grid_mission import pursuit_lag
 from mascot.simulation.grid_results import GridResult
 
 __all__ = ["grid_metrics"]
 
 
-def grid_metrics(
-    result: GridResult, *, sample_s: float, kp: float, kd: float, path_speed_mps: float
-) -> dict[str, object]:
+def grid_metrics(result: GridResult, *, sample_s: float) -> dict[str, object]:
     """Metrics of a ch. 7 mission; rendezvous samples are excluded except where named."""
     k0, ts, aperture = result.mission_start, result.ts_s, result.aperture_deg
     pos = result.positions[k0:]
@@ -74,7 +73,9 @@ def grid_metrics(
         "leader_path_error_rmse_m": rms(cross),
         "leader_path_error_max_m": float(cross.max()),
         "leader_carrot_lag_rmse_m": rms(lag),
-        "predicted_pursuit_lag_m": pursuit_lag(path_speed_mps, kp=kp, kd=kd, m=result.m_mps),
+        "predicted_pursuit_lag_m": pursuit_lag(
+            result.path_speed_mps, kp=result.kp, kd=result.kd, m=result.m_mps
+        ),
         "gamma_m": float(result.gamma_m),
         "min_distance_m": finite_or_none(d_min[k0:].min()),
         "safety_distance_m": float(2 * result.r_safe_m),
@@ -86,4 +87,5 @@ def grid_metrics(
             "min_distance_m": finite_or_none(d_min[: k0 + 1].min()),
             "converged": bool(result.rendezvous_converged),
         },
+        **communication_metrics(result),
     }

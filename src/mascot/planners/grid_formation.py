@@ -30,7 +30,7 @@ __all__ = [
     "GridLayout",
     "check_admissible",
     "formation_offsets",
-    "grid_references",
+    "grid_reference",
     "required_neighbours",
 ]
 
@@ -113,20 +113,22 @@ class GridLayout:
         return len(self.cells)
 
 
-def grid_references(
+def grid_reference(
     layout: GridLayout,
-    xy: np.ndarray,
-    half_sides: np.ndarray,
-    leader_ref: np.ndarray,
+    agent: int,
+    d: float,
+    h: tuple[float, float, float] | None,
+    v: tuple[float, float, float] | None,
+    leader_ref: tuple[float, float],
     *,
     gamma: float,
     corner_rule: str = "blend",
-) -> np.ndarray:
-    """Planar reference of every agent from its neighbours' current state, Eqs. (7.3)-(7.26).
+) -> tuple[float, float]:
+    """Planar reference of one agent from its neighbours' current state, Eqs. (7.3)-(7.26).
 
-    Each follower uses only its (at most two) neighbours towards the axes and, on an axis, the
-    leader's broadcast reference; all agents are evaluated at once (a Jacobi step: no agent
-    waits for another's new reference).
+    A follower uses only its (at most two) neighbours towards the axes and, on an axis, the
+    leader's broadcast reference; every agent evaluates it at the same sample from the states
+    its neighbours sent (a Jacobi step: no agent waits for another's new reference).
 
     The eight quadrant equations are one rule written in mirrored coordinates X = sx x,
     Y = sy y, in which every quadrant looks like the first one (7.11)-(7.14): the agent's inner
@@ -153,47 +155,47 @@ def grid_references(
 
     Parameters
     ----------
-    xy : (N, 2) m, current planar positions (agent 0 the leader)
-    half_sides : (N,) m, current half sides d = tan(phi/2) z, Eq. (7.2)
+    layout : the grid; `agent` its row (0 the leader, whose reference is `leader_ref`)
+    d : m, the agent's own half side d = tan(phi/2) z, Eq. (7.2)
+    h, v : (x, y, d) m of the neighbours towards the vertical / horizontal axis (None where
+        `layout.h` / `layout.v` has none)
     leader_ref : (2,) m, the leader's reference point on the path at the next step
     gamma : m >= 0, the desired overlap (0: squares just touch)
     corner_rule : "blend" or "thesis"
 
     Returns
     -------
-    (N, 2) m, references (x^r, y^r); row 0 is `leader_ref`.
+    (x^r, y^r) m, as a tuple of floats.
     """
-    xy = np.asarray(xy, dtype=float)
-    d = np.asarray(half_sides, dtype=float)
-    sx, sy, h, v = layout.sx, layout.sy, layout.h, layout.v
-    hx, hy, dh = xy[h, 0] * sx, xy[h, 1] * sy, d[h]  # mirrored; garbage where h == -1 (masked)
-    vx, vy, dv = xy[v, 0] * sx, xy[v, 1] * sy, d[v]
+    if agent == 0:
+        return float(leader_ref[0]), float(leader_ref[1])
+    sx, sy = float(layout.sx[agent]), float(layout.sy[agent])
     step = d - gamma
+    # Mirrored neighbour coordinates: every quadrant reads like the first.
+    if sx != 0:
+        hx, hy, dh = h[0] * sx, h[1] * sy, h[2]
+    if sy != 0:
+        vx, vy, dv = v[0] * sx, v[1] * sy, v[2]
+    if sx != 0 and sy != 0:
+        depth = min(dh + dv - abs(hx - vx), dh + dv - abs(hy - vy))
+        if corner_rule == "thesis" or gamma == 0:
+            w = float(depth > 0)
+        else:
+            w = min(max(depth, 0.0), gamma) / gamma  # clip first: no overflow for a tiny gamma
+        ax, bx, ay, by = hx + dh, vx - dv, hy - dh, vy + dv
+        cx = w * max(ax, bx) + (1 - w) * min(ax, bx)
+        cy = w * max(ay, by) + (1 - w) * min(ay, by)
+        return sx * (cx + step), sy * (cy + step)
     # Axis agents, (7.3)-(7.10): one neighbour, the other coordinate is the leader's.
-    ref_x = np.where(sx != 0, hx + dh + step, 0.0)
-    ref_y = np.where(sy != 0, vy + dv + step, 0.0)
-    depth = np.minimum(dh + dv - np.abs(hx - vx), dh + dv - np.abs(hy - vy))
-    if corner_rule == "thesis" or gamma == 0:
-        w = (depth > 0).astype(float)
-    else:
-        w = np.clip(depth, 0.0, gamma) / gamma  # clip first: no overflow for a tiny gamma
-    ax, bx, ay, by = hx + dh, vx - dv, hy - dh, vy + dv
-    cx = w * np.maximum(ax, bx) + (1 - w) * np.minimum(ax, bx)
-    cy = w * np.maximum(ay, by) + (1 - w) * np.minimum(ay, by)
-    quadrant = (sx != 0) & (sy != 0)
-    ref_x = np.where(quadrant, cx + step, ref_x)
-    ref_y = np.where(quadrant, cy + step, ref_y)
-    out = np.empty_like(xy)
-    out[:, 0] = np.where(sx != 0, sx * ref_x, leader_ref[0])
-    out[:, 1] = np.where(sy != 0, sy * ref_y, leader_ref[1])
-    out[0] = leader_ref
-    return out
+    if sx != 0:
+        return sx * (hx + dh + step), float(leader_ref[1])
+    return float(leader_ref[0]), sy * (vy + dv + step)
 
 
 def formation_offsets(layout: GridLayout, *, half_side: float, gamma: float) -> np.ndarray:
     """(N, 2) m, positions relative to the leader of the grid at rest with equal half sides.
 
-    Cell (row, col) sits at (2d - gamma) (col, row): the fixed point of `grid_references`
+    Cell (row, col) sits at (2d - gamma) (col, row): the fixed point of `grid_reference`
     when every footprint has half side d. Used for the start of a mission and the rendezvous.
     """
     pitch = 2.0 * half_side - gamma

@@ -20,12 +20,14 @@ tested.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from mascot.errors import ConfigError
 
-__all__ = ["assign_cells", "guaranteed_separation", "random_start", "rendezvous_reference"]
+__all__ = ["RendezvousLines", "assign_cells", "guaranteed_separation", "random_start"]
 
 
 def random_start(
@@ -75,12 +77,28 @@ def guaranteed_separation(starts: np.ndarray, targets: np.ndarray) -> float:
     return min(closest(np.asarray(starts)), closest(np.asarray(targets))) / np.sqrt(2.0)
 
 
-def rendezvous_reference(
-    starts: np.ndarray, targets: np.ndarray, t: float, *, speed_mps: float
-) -> np.ndarray:
-    """(N, 2) m, points on the straight lines at time t s, all with the same s = t / T; T makes
-    the longest line's reference move at `speed_mps`."""
-    starts, targets = np.asarray(starts, dtype=float), np.asarray(targets, dtype=float)
-    longest = float(np.linalg.norm(targets - starts, axis=1).max())
-    s = 1.0 if longest == 0 else min(t * speed_mps / longest, 1.0)
-    return starts + s * (targets - starts)
+@dataclass(frozen=True)
+class RendezvousLines:
+    """The synchronised straight lines from the starts (N, 2) m to the cells (N, 2) m: every
+    agent's reference is at the same fraction s = t / T of its line, with T making the longest
+    line's reference move at `speed_mps`. Each agent follows its own row."""
+
+    starts: np.ndarray
+    targets: np.ndarray
+    speed_mps: float
+
+    @property
+    def longest_m(self) -> float:
+        return float(np.linalg.norm(self.targets - self.starts, axis=1).max())
+
+    @property
+    def duration_s(self) -> float:
+        """T, s: when every reference has reached its cell."""
+        return self.longest_m / self.speed_mps
+
+    def point(self, t: float, agent: int | slice = slice(None)) -> np.ndarray:
+        """(2,) m for one agent (or (N, 2) for all): its reference at time t s."""
+        longest = self.longest_m
+        s = 1.0 if longest == 0 else min(t * self.speed_mps / longest, 1.0)
+        start = self.starts[agent]
+        return start + s * (self.targets[agent] - start)

@@ -18,9 +18,11 @@ from mascot.controllers.coverage_nmpc import (
 from mascot.controllers.safety_filter import SafetyFilter
 from mascot.environment.bandwidth import BandwidthField
 from mascot.errors import ConfigError
+from mascot.models.dynamics import SingleIntegrator
 from mascot.planners.paths import ArcLengthPath, road_path, semicircle_path, sine_path
 from mascot.scenarios.schema import RoadPath, SemicirclePath, SinePath, SwarmPathScenario
 from mascot.simulation.swarm import SwarmMission
+from mascot.systems.path_nmpc.agents import FollowerAgent, LeaderAgent
 
 __all__ = [
     "area_bounds",
@@ -162,10 +164,6 @@ def build_swarm_mission(sc: SwarmPathScenario) -> SwarmMission:
     ]
     adjacency = actuation_graph(n, kind=sc.swarm.actuation_graph)
     edges = np.argwhere(np.triu(adjacency) > 0)
-    masks = np.zeros((n, n - 1))
-    for i in range(1, n):
-        others = [j for j in range(n) if j != i]
-        masks[i] = adjacency[i, others]
     weights = {
         f"{role}_{state}": np.array(
             [getattr(getattr(nm.weights, f"{role}_{state}"), name, 0.0) for name in names]
@@ -173,27 +171,51 @@ def build_swarm_mission(sc: SwarmPathScenario) -> SwarmMission:
         for role, names in (("leader", LEADER_WEIGHT_NAMES), ("follower", FOLLOWER_WEIGHT_NAMES))
         for state in ("tracking", "recovery")
     }  # a weight a cost does not have (w_p in J_1,S, w_f in J_i,T, ...) is 0
-    field = build_field(sc)
+    b_range = (sc.bandwidth.min_kbps, sc.bandwidth.max_kbps)
+    safety = (
+        SafetyFilter(distance=2 * nm.r_safe_m, du_max=nm.du_max_mps, ts=sc.simulation.ts_s)
+        if sc.safety.filter
+        else None
+    )
+    shared = dict(b_range=b_range, z_range=(z_min, z_max), safety=safety)
+
+    def role(name: str) -> dict[str, np.ndarray]:
+        return {state: weights[f"{name}_{state}"] for state in ("tracking", "recovery")}
+
+    agents = [
+        LeaderAgent(
+            n,
+            controllers[0],
+            role("leader"),
+            path=path,
+            path_speed=sc.path_speed_mps,
+            enter_ratio=1.0 - sc.recovery.enter_overlap,
+            exit_ratio=1.0 - sc.recovery.exit_overlap,
+            **shared,
+        )
+    ] + [
+        FollowerAgent(
+            i,
+            n,
+            controllers[i],
+            role("follower"),
+            neighbours=np.flatnonzero(adjacency[i]),
+            tan_half=tan_half,
+            **shared,
+        )
+        for i in range(1, n)
+    ]
     return SwarmMission(
-        controllers=controllers,
+        agents=agents,
+        model=SingleIntegrator(sc.simulation.ts_s),
         path=path,
-        path_speed=sc.path_speed_mps,
-        field=field,
+        field=build_field(sc),
         initial_positions=pos0,
         actuation_edges=edges,
-        neighbour_masks=masks,
-        weights=weights,
-        b_range=(sc.bandwidth.min_kbps, sc.bandwidth.max_kbps),
+        b_range=b_range,
         z_range=(z_min, z_max),
-        ts=sc.simulation.ts_s,
         max_time=sc.simulation.max_time_s,
-        tan_half=tan_half,
         aperture_deg=sc.camera.aperture_deg,
         r_safe=nm.r_safe_m,
-        enter_ratio=1.0 - sc.recovery.enter_overlap,
-        exit_ratio=1.0 - sc.recovery.exit_overlap,
         area_bounds=bounds,
-        safety=SafetyFilter(distance=2 * nm.r_safe_m, du_max=nm.du_max_mps, ts=sc.simulation.ts_s)
-        if sc.safety.filter
-        else None,
     )

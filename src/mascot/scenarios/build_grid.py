@@ -63,4 +63,5 @@ def build_grid_mission(sc: SwarmGridScenario) -> GridMission:
             min_separation_m=g.start_min_separation_m,
         )
         mission.rendezvous_start = starts[assign_cells(starts, mission.grid_at_start())]
+    mission.agents = mission.make_agents()
     return mission

@@ -1,45 +1,32 @@
-"""Closed loop of the grid formation on a predefined path (thesis ch. 7).
+"""The ch. 7 mission: the grid agents (`systems.grid.agents`) flown by the lockstep executor
+on double integrators (7.1) at the control rate, with the bandwidth field as their sensor.
 
-Every control period each agent measures the bandwidth below it (-> its reference altitude,
-Eq. (4.19)), computes its planar reference from its neighbours' current positions and footprint
-sizes (Eqs. (7.3)-(7.26); the leader's is its carrot on the path), and applies the
-bounded-velocity law (7.27) to its double integrator (7.1). The plant is integrated exactly for
-the zero-order-held acceleration: p += v dt + u dt^2 / 2, v += u dt. All agents are updated at
-once with array operations (no per-agent Python loop).
-
-With `rendezvous_start` set, the swarm first flies from there into its grid (planners.rendezvous)
-at the initial altitude, and the mission starts once every agent has reached its cell.
+With `rendezvous_start` set, the swarm first flies from there into its grid along
+synchronised lines (planners.rendezvous) at the initial altitude, and the mission starts once
+every agent has reached its cell; the agents decide that together from their state messages.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from mascot.controllers.bounded_velocity import bounded_velocity_control
-from mascot.environment.bandwidth import BandwidthField, reference_altitude
-from mascot.planners.grid_formation import GridLayout, formation_offsets, grid_references
+from mascot.environment.bandwidth import BandwidthField
+from mascot.models.dynamics import DoubleIntegrator
+from mascot.planners.grid_formation import GridLayout, formation_offsets
 from mascot.planners.paths import ArcLengthPath
-from mascot.planners.rendezvous import rendezvous_reference
+from mascot.planners.rendezvous import RendezvousLines
+from mascot.runtime.executor import ExecutorTrace, LockstepExecutor
+from mascot.runtime.plant import Plant
+from mascot.runtime.transport import Transport
 from mascot.simulation.grid_results import GridResult
+from mascot.systems.grid.agents import GridAgent, GridMeasurement, Rendezvous
 
-__all__ = ["GridMission", "pursuit_lag"]
+__all__ = ["GridMission"]
 
 ProgressCallback = Callable[[float, float], None]
-
-
-def pursuit_lag(speed_mps: float, *, kp: float, kd: float, m: float) -> float:
-    """Steady distance, m, by which (7.27) trails a reference moving at constant `speed_mps`.
-
-    Setting u = 0 at v = speed in (7.27) gives e = (K_d / K_p) tan^2(pi v / 2M) / v. A follower
-    trails its neighbour by this much on top of the gamma it was asked for, so the agents behind
-    the leader detach once it exceeds gamma (see docs/thesis-notes.md).
-    """
-    if speed_mps <= 0:
-        return 0.0
-    return kd / kp * np.tan(np.pi * speed_mps / (2 * m)) ** 2 / speed_mps
 
 
 @dataclass
@@ -57,7 +44,7 @@ class GridMission:
     kd: float
     m: float
     gamma: float
-    corner_rule: str  # "blend" or "thesis", see grid_references
+    corner_rule: str  # "blend" or "thesis", see grid_reference
     ts: float
     max_time: float  # s of mission (the rendezvous comes on top)
     aperture_deg: float
@@ -68,115 +55,126 @@ class GridMission:
     rendezvous_tolerance: float = 0.1  # m (and m/s): every agent at its cell, nearly at rest
     rendezvous_settle_s: float = 120.0  # s allowed after the lines' references have arrived
     goal_tolerance: float = 1.0  # m, leader distance to the path's end that completes it
+    agents: list[GridAgent] = field(default_factory=list)  # from make_agents(), leader first
 
     def grid_at_start(self) -> np.ndarray:
         """(N, 2) m, the admissible grid around the path's start at the initial altitude."""
         d0 = self.z0 * np.tan(np.deg2rad(self.aperture_deg) / 2)
         return self.path.start + formation_offsets(self.layout, half_side=d0, gamma=self.gamma)
 
+    def _rendezvous(self) -> Rendezvous | None:
+        if self.rendezvous_start is None:
+            return None
+        lines = RendezvousLines(
+            np.asarray(self.rendezvous_start, dtype=float),
+            self.grid_at_start(),
+            speed_mps=self.rendezvous_speed,
+        )
+        budget = int(np.ceil((lines.duration_s + self.rendezvous_settle_s) / self.ts))
+        return Rendezvous(lines, self.rendezvous_tolerance, budget)
+
+    def make_agents(self) -> list[GridAgent]:
+        """The agents of this mission as wired now (`build_grid_mission` stores them)."""
+        steps = int(round(self.max_time / self.ts))
+        shared = dict(
+            ts=self.ts,
+            kp=self.kp,
+            kd=self.kd,
+            m=self.m,
+            gamma=self.gamma,
+            corner_rule=self.corner_rule,
+            tan_half=float(np.tan(np.deg2rad(self.aperture_deg) / 2)),
+            b_range=self.b_range,
+            z_range=self.z_range,
+            z0=self.z0,
+            rendezvous=self._rendezvous(),
+        )
+        leader = GridAgent(
+            0, self.layout, path=self.path, path_speed=self.path_speed, steps=steps, **shared
+        )
+        return [leader] + [
+            GridAgent(a, self.layout, **shared) for a in range(1, self.layout.n_agents)
+        ]
+
     def run(self, progress: ProgressCallback | None = None) -> GridResult:
         """Simulate (rendezvous, then mission until the path's end or max_time); the trace."""
-        n, dt = self.layout.n_agents, self.ts
-        tan_half = np.tan(np.deg2rad(self.aperture_deg) / 2)
-        grid0 = self.grid_at_start()
-        start_xy = grid0 if self.rendezvous_start is None else np.asarray(self.rendezvous_start)
-        pos = np.column_stack([start_xy, np.full(n, self.z0)])
-        vel = np.zeros((n, 3))
-        rec: dict[str, list] = {k: [] for k in ("pos", "vel", "u", "ref", "b", "carrot")}
-        report_every = max(1, int(round(1.0 / dt)))
-        horizon = self.max_time
+        return self.run_with_trace(progress)[0]
 
-        def measure(carrot: np.ndarray) -> np.ndarray:
-            b = self.field(pos[:, 0], pos[:, 1])
-            rec["pos"].append(pos.copy())
-            rec["vel"].append(vel.copy())
-            rec["b"].append(b)
-            rec["carrot"].append(carrot)
-            return b
+    def run_with_trace(
+        self,
+        progress: ProgressCallback | None = None,
+        *,
+        transport: Transport | None = None,
+        record_calls: tuple[int, ...] = (),
+    ) -> tuple[GridResult, ExecutorTrace]:
+        """`run`, also returning the executor's trace (with the calls of `record_calls`)."""
+        n, steps = self.layout.n_agents, int(round(self.max_time / self.ts))
+        rendezvous = self._rendezvous()
+        start_xy = self.grid_at_start() if rendezvous is None else rendezvous.lines.starts
+        x0 = np.column_stack([start_xy, np.full(n, self.z0), np.zeros((n, 3))])
+        measured: list[np.ndarray] = []
 
-        def step(ref: np.ndarray) -> None:
-            nonlocal pos, vel
-            u = bounded_velocity_control(pos, vel, ref, kp=self.kp, kd=self.kd, m=self.m)
-            pos = pos + vel * dt + 0.5 * dt * dt * u
-            vel = vel + u * dt
-            rec["u"].append(u)
-            rec["ref"].append(ref)
-            k = len(rec["u"])
-            if progress is not None and k % report_every == 0:
-                progress(min(k * dt, horizon), horizon)
+        def sense(k: int, t: float, states: np.ndarray) -> list[GridMeasurement]:
+            b = self.field(states[:, 0], states[:, 1])
+            measured.append(b)
+            return [
+                GridMeasurement(s[:3], s[3:], float(bi)) for s, bi in zip(states, b, strict=True)
+            ]
 
-        converged = True
-        if self.rendezvous_start is not None:
-            longest = float(np.linalg.norm(grid0 - start_xy, axis=1).max())
-            ramp_s = longest / self.rendezvous_speed
-            horizon += ramp_s
-            tol = self.rendezvous_tolerance
-            converged = False
-            for k in range(int(np.ceil((ramp_s + self.rendezvous_settle_s) / dt))):
-                measure(self.path.start)
-                at_cells = np.abs(pos[:, :2] - grid0).max() <= tol and np.abs(vel).max() <= tol
-                if k * dt >= ramp_s and at_cells:
-                    converged = True
-                    break
-                xy = rendezvous_reference(
-                    start_xy, grid0, (k + 1) * dt, speed_mps=self.rendezvous_speed
-                )
-                step(np.column_stack([xy, np.full(n, self.z0)]))
-            else:
-                measure(self.path.start)
-            # The last rendezvous sample is the first mission sample.
-            for key in ("pos", "vel", "b", "carrot"):
-                rec[key].pop()
-        mission_start = len(rec["pos"])
+        end = self.path.end
 
-        steps = int(round(self.max_time / dt))
-        sigma = np.minimum(dt * self.path_speed * np.arange(steps + 2), self.path.length)
-        carrots = self.path.point(sigma)
-        complete = False
-        for k in range(steps):
-            b = measure(carrots[k])
-            z_ref = reference_altitude(
-                b,
-                b_min=self.b_range[0],
-                b_max=self.b_range[1],
-                z_min=self.z_range[0],
-                z_max=self.z_range[1],
-            )
-            xy_ref = grid_references(
-                self.layout,
-                pos[:, :2],
-                tan_half * pos[:, 2],
-                carrots[k + 1],
-                gamma=self.gamma,
-                corner_rule=self.corner_rule,
-            )
-            step(np.column_stack([xy_ref, z_ref]))
-            if sigma[k + 1] >= self.path.length and (
-                np.linalg.norm(pos[0, :2] - self.path.end) <= self.goal_tolerance
-            ):
-                complete = True
-                break
-        measure(carrots[min(k + 1, steps)] if steps else carrots[0])
+        def stop(k: int, states: np.ndarray, info: list[dict]) -> bool:
+            leader = info[0]
+            if leader["mission_step"] + 1 >= steps:
+                return True
+            return leader["at_end"] and np.linalg.norm(states[0, :2] - end) <= self.goal_tolerance
 
-        return GridResult(
-            time=dt * np.arange(len(rec["pos"])),
-            positions=np.array(rec["pos"]),
-            velocities=np.array(rec["vel"]),
-            inputs=np.array(rec["u"]).reshape(-1, n, 3),
-            references=np.array(rec["ref"]).reshape(-1, n, 3),
-            bandwidth=np.array(rec["b"]),
-            path_ref=np.array(rec["carrot"]),
+        plant = Plant(DoubleIntegrator(self.ts), x0)
+        executor = LockstepExecutor(self.agents, plant, sense, ts=self.ts, transport=transport)
+        budget = 0 if rendezvous is None else rendezvous.budget_steps
+        horizon = self.max_time + (0.0 if rendezvous is None else rendezvous.lines.duration_s)
+        trace = executor.run(
+            budget + steps,
+            stop=stop,
+            progress=progress,
+            horizon=horizon,
+            record_calls=record_calls,
+        )
+        states = trace.states
+        measured.append(self.field(states[-1, :, 0], states[-1, :, 1]))
+        leader = trace.agent_info[0]
+        mission = leader["mission_step"] >= 0
+        last_ref = leader["reference"][-1, :2] if len(mission) else self.path.point(0.0)
+        result = GridResult(
+            time=self.ts * np.arange(len(states)),
+            positions=states[:, :, :3],
+            velocities=states[:, :, 3:],
+            inputs=trace.commands,
+            references=trace.info["reference"].reshape(-1, n, 3),
+            bandwidth=np.array(measured),
+            path_ref=np.vstack([leader["carrot"].reshape(-1, 2), last_ref]),
             cells=self.layout.cells.copy(),
             path_xy=self.path.xy[np.linspace(0, len(self.path.xy) - 1, 1000).astype(int)],
             area_bounds=np.array(self.area_bounds, dtype=float),
             bandwidth_grid=self.field.values,
             rendezvous_start=np.asarray(start_xy, dtype=float),
-            ts_s=dt,
+            messages_sent=trace.messages_sent,
+            bytes_sent=trace.bytes_sent,
+            exchange_rounds=trace.rounds,
+            ts_s=self.ts,
             aperture_deg=self.aperture_deg,
             r_safe_m=self.r_safe,
             m_mps=self.m,
+            kp=self.kp,
+            kd=self.kd,
+            path_speed_mps=self.path_speed,
             gamma_m=self.gamma,
-            mission_start=mission_start,
-            rendezvous_converged=converged,
-            mission_complete=complete,
+            mission_start=int(np.argmax(mission)) if mission.any() else len(mission),
+            rendezvous_converged=bool(leader["converged"][-1]) if len(mission) else True,
+            mission_complete=bool(
+                len(mission)
+                and leader["at_end"][-1]
+                and np.linalg.norm(states[-1, 0, :2] - end) <= self.goal_tolerance
+            ),
         )
+        return result, trace

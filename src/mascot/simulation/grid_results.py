@@ -35,10 +35,14 @@ class GridResult(SwarmTrace):
     area_bounds : (4,) m, (xmin, ymin, xmax, ymax) of the target area
     bandwidth_grid : (ny, nx) kbit/s at the grid nodes (for plots)
     rendezvous_start : (N, 2) m, where the agents started (equal to the grid when none)
+    messages_sent, bytes_sent : (N,) int, what each agent sent over the run
+    exchange_rounds : (T,) int, exchange rounds the executor ran in each step
     ts_s : control period, s
     aperture_deg : camera aperture phi, deg
     r_safe_m : safety radius, m (agents must stay 2 r_safe apart)
     m_mps : velocity bound M of (7.27), m/s
+    kp, kd : gains K_p 1/s^2, K_d 1/s of (7.27)
+    path_speed_mps : speed of the leader's carrot along the path, m/s
     gamma_m : overlap parameter gamma, m
     mission_start : index of the first mission sample (rendezvous samples come before it)
     rendezvous_converged : every agent reached its cell (True when there was no rendezvous)
@@ -57,10 +61,16 @@ class GridResult(SwarmTrace):
     area_bounds: np.ndarray
     bandwidth_grid: np.ndarray
     rendezvous_start: np.ndarray
+    messages_sent: np.ndarray
+    bytes_sent: np.ndarray
+    exchange_rounds: np.ndarray
     ts_s: float
     aperture_deg: float
     r_safe_m: float
     m_mps: float
+    kp: float
+    kd: float
+    path_speed_mps: float
     gamma_m: float
     mission_start: int
     rendezvous_converged: bool

@@ -69,6 +69,9 @@ class SwarmResult(SwarmTrace):
     path_xy : (M, 2) m, the predefined path sampled densely (for plots)
     area_bounds : (4,) m, (xmin, ymin, xmax, ymax) of the target area
     bandwidth_grid : (ny, nx) kbit/s, bandwidth at the grid nodes (for plots)
+    actuation_edges : (E, 2) int, the actuation graph's edges (Fig. 4.4.1)
+    messages_sent, bytes_sent : (N,) int, what each agent sent over the run
+    exchange_rounds : (T,) int, exchange rounds the executor ran in each step
     ts_s : sampling time, s
     aperture_deg : camera aperture phi, deg
     r_safe_m : safety radius R_safe, m (agents must stay 2 R_safe apart)
@@ -88,6 +91,10 @@ class SwarmResult(SwarmTrace):
     path_xy: np.ndarray
     area_bounds: np.ndarray
     bandwidth_grid: np.ndarray
+    actuation_edges: np.ndarray
+    messages_sent: np.ndarray
+    bytes_sent: np.ndarray
+    exchange_rounds: np.ndarray
     ts_s: float
     aperture_deg: float
     r_safe_m: float

@@ -1,0 +1,57 @@
+"""Agent dynamics as objects: a NumPy step for the plant and its CasADi twin for prediction.
+
+The NMPC of an agent predicts with `step_casadi` of the same object whose `step` the plant
+(`runtime.plant.Plant`) integrates, so `mascot.testing.check_casadi_twin` on a model tests the
+code that runs on both sides. States and inputs are `(..., n_x)` and `(..., n_u)` arrays (any
+leading agent or time axes); SI units.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["DoubleIntegrator", "SingleIntegrator"]
+
+
+@dataclass(frozen=True)
+class SingleIntegrator:
+    """Discrete 3D single integrator, Eq. (4.1): s(k+1) = s(k) + Ts u(k).
+
+    x = s = (x, y, z) m; u = velocity (m/s) held over the sample; ts s.
+    """
+
+    ts: float
+    n_x: int = 3
+    n_u: int = 3
+
+    def step(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        return np.asarray(x, dtype=float) + self.ts * np.asarray(u, dtype=float)
+
+    def step_casadi(self, x, u):
+        return x + self.ts * u
+
+
+@dataclass(frozen=True)
+class DoubleIntegrator:
+    """3D double integrator (7.1), p' = v, v' = u, integrated exactly for the zero-order-held
+    acceleration over ts: p(k+1) = p + v ts + u ts^2 / 2, v(k+1) = v + u ts.
+
+    x = (p, v): position m (3) then velocity m/s (3); u = acceleration m/s^2 (3); ts s.
+    """
+
+    ts: float
+    n_x: int = 6
+    n_u: int = 3
+
+    def step(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        x, u = np.asarray(x, dtype=float), np.asarray(u, dtype=float)
+        p, v, ts = x[..., :3], x[..., 3:], self.ts
+        return np.concatenate([p + v * ts + 0.5 * ts * ts * u, v + u * ts], axis=-1)
+
+    def step_casadi(self, x, u):
+        import casadi as ca
+
+        p, v, ts = x[:3], x[3:], self.ts
+        return ca.vertcat(p + v * ts + 0.5 * ts * ts * u, v + u * ts)

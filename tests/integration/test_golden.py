@@ -1,0 +1,65 @@
+"""The agent runtime reproduces the centralised loops it replaced, and every agent of every
+system passes the conformance check `mascot.testing.check_agent`."""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mascot.runtime.executor import agent_seeds
+from mascot.scenarios.build import build_swarm_mission
+from mascot.scenarios.build_grid import build_grid_mission
+from mascot.scenarios.loading import load_scenario
+from mascot.scenarios.registry import EXPERIMENTS_DIR
+from mascot.testing import check_agent
+
+GOLDEN_DIR = Path(__file__).parents[1] / "golden"
+sys.path.insert(0, str(GOLDEN_DIR))
+from make_golden import GOLDEN  # noqa: E402
+
+# Positions and references, m: round-off over a few thousand steps, far below any physical
+# scale of the missions (footprints of metres, R_safe = 2 m).
+ATOL_M = 1e-9
+
+
+@pytest.mark.parametrize("name", sorted(GOLDEN))
+def test_the_runtime_reproduces_the_golden_trace(name):
+    file, overrides, build, keep = GOLDEN[name]
+    result = build(load_scenario(EXPERIMENTS_DIR / file, overrides)).run()
+    golden = np.load(GOLDEN_DIR / f"{name}.npz")
+    for key in keep:
+        got, want = np.asarray(getattr(result, key)), golden[key]
+        assert got.shape == want.shape, (key, got.shape, want.shape)
+        if got.dtype == bool or key == "mission_start":
+            np.testing.assert_array_equal(got, want, err_msg=key)
+        else:
+            np.testing.assert_allclose(got, want, rtol=0, atol=ATOL_M, err_msg=key)
+
+
+def _ch4():
+    sc = load_scenario(
+        EXPERIMENTS_DIR / "ch4_sine_n5.toml",
+        ["simulation.max_time_s=3", "swarm.n_agents=3", "swarm.initial_spacing_m=12"],
+    )
+    return lambda: build_swarm_mission(sc)
+
+
+def _ch7():
+    sc = load_scenario(  # a 20 s rendezvous, then 1 s of mission
+        EXPERIMENTS_DIR / "ch7_grid_n9.toml",
+        ["simulation.max_time_s=1", 'grid.start="random"', "grid.start_box_m=24"],
+    )
+    return lambda: build_grid_mission(sc)
+
+
+@pytest.mark.parametrize("system", [_ch4, _ch7], ids=["ch4", "ch7"])
+def test_every_agent_passes_the_conformance_check(system):
+    make = system()
+    mission = make()
+    n = len(mission.agents)
+    result, trace = mission.run_with_trace(record_calls=range(n))
+    assert len(result.time) > 2 and trace.messages_sent.min() > 0
+    seeds = agent_seeds(0, n)
+    for i in range(n):
+        check_agent(lambda i=i: make().agents[i], trace.calls[i], seed=seeds[i])

@@ -1,0 +1,184 @@
+"""The agent runtime: message encoding, the ideal transport, the lockstep executor and the
+agent conformance check."""
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mascot.models.dynamics import SingleIntegrator
+from mascot.runtime.agent import Post, StepOutput
+from mascot.runtime.executor import MAX_ROUNDS, LockstepExecutor, agent_seeds
+from mascot.runtime.messages import MESSAGE_TYPES, Message, array, decode, message
+from mascot.runtime.plant import Plant
+from mascot.runtime.records import PlanMsg, ReferenceMsg, RiskMsg, StateMsg, SwarmStateMsg
+from mascot.runtime.transport import IdealTransport
+from mascot.testing import check_agent
+
+floats = st.floats(allow_nan=True, allow_infinity=True, width=64)
+vec = st.lists(floats, min_size=3, max_size=3).map(np.array)
+ids = st.integers(0, 2**16 - 1)
+stamps = st.integers(0, 2**32 - 1)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    ids,
+    stamps,
+    vec,
+    vec,
+    st.integers(0, 40).flatmap(
+        lambda n: st.lists(floats, min_size=3 * n, max_size=3 * n).map(
+            lambda v: np.array(v).reshape(-1, 3)
+        )
+    ),
+    floats,
+    st.booleans(),
+)
+def test_every_record_round_trips_with_its_exact_size(sender, stamp, p, v, plan, x, flag):
+    msgs = [
+        StateMsg(sender, stamp, p, v),
+        PlanMsg(sender, stamp, plan),
+        RiskMsg(sender, stamp, x),
+        SwarmStateMsg(sender, stamp, flag),
+        ReferenceMsg(sender, stamp, p[:2]),
+    ]
+    assert {type(m) for m in msgs} == set(MESSAGE_TYPES.values())  # every registered type
+    for m in msgs:
+        data = m.encode()
+        assert len(data) == m.nbytes
+        back = decode(data)
+        assert back.equals(m) and (back.sender, back.stamp) == (sender, stamp)
+
+
+def test_sizes_are_the_documented_layout():
+    # header 8 B; StateMsg: two 3-vectors of f8; PlanMsg: u16 length + 6 x 3 f8; bool 1 B.
+    assert StateMsg(1, 0, np.zeros(3), np.zeros(3)).nbytes == 8 + 48
+    assert PlanMsg(1, 0, np.zeros((6, 3))).nbytes == 8 + 2 + 144
+    assert SwarmStateMsg(0, 0, True).nbytes == 9
+    assert StateMsg(1, 7, np.arange(3.0), np.zeros(3)).encode()[:8] == bytes(
+        [StateMsg.TYPE_ID, 1, 1, 0, 7, 0, 0, 0]
+    )  # little-endian header: type, layout version, u16 sender, u32 stamp
+
+
+def test_malformed_bytes_are_refused():
+    data = StateMsg(1, 0, np.zeros(3), np.zeros(3)).encode()
+    with pytest.raises(ValueError, match="trailing"):
+        decode(data + b"\0")
+    with pytest.raises(ValueError, match="unknown message type"):
+        decode(bytes([250]) + data[1:])
+    with pytest.raises(ValueError, match="taken"):
+        message(StateMsg.TYPE_ID)(type("Again", (Message,), {"__annotations__": {}}))
+
+
+def test_the_ideal_transport_delivers_in_order_and_counts_each_send_once():
+    t = IdealTransport()
+    t.reset(3)
+    a, b = RiskMsg(0, 0, 0.1), RiskMsg(1, 0, 0.2)
+    t.send(a, None)  # broadcast: everyone but the sender
+    t.send(b, (0,))
+    assert t.deliver(0) == [b] and t.deliver(1) == [a] and t.deliver(2) == [a]
+    assert t.deliver(1) == []  # delivered once
+    assert t.messages_sent.tolist() == [1, 1, 0]
+    assert t.bytes_sent.tolist() == [a.nbytes, b.nbytes, 0]
+
+
+class Echo:
+    """Round 0: broadcast its position; round 1: command the mean of what it heard, plus a
+    seeded random term (so the seed matters)."""
+
+    def __init__(self, index):
+        self.index = index
+
+    def reset(self, seed):
+        self.rng = np.random.default_rng(seed)
+        self._t = None
+
+    def step(self, t, measurement, inbox):
+        if t != self._t:
+            self._t = t
+            msg = StateMsg(self.index, int(round(t / 0.1)), measurement, np.zeros(3))
+            return StepOutput(None, [Post(msg)], {})
+        heard = np.mean([m.position for m in inbox], axis=0) if inbox else measurement
+        u = 0.5 * (heard - measurement) + 1e-3 * self.rng.standard_normal(3)
+        return StepOutput(u, [], {"heard": len(inbox)})
+
+
+def _run(agents, seed=0, steps=20, **kw):
+    x0 = np.array([[0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [0.0, 4.0, 0.0]])[: len(agents)]
+    plant = Plant(SingleIntegrator(0.1), x0)
+    ex = LockstepExecutor(agents, plant, lambda k, t, x: list(x.copy()), ts=0.1)
+    return ex.run(steps, seed=seed, **kw)
+
+
+def test_the_executor_runs_rounds_until_everyone_decides_and_is_deterministic():
+    a = _run([Echo(i) for i in range(3)], record_calls=[1])
+    b = _run([Echo(i) for i in range(3)])
+    c = _run([Echo(i) for i in range(3)], seed=1)
+    assert a.rounds.tolist() == [2] * 20
+    assert (a.info["heard"] == 2).all()  # each heard the two others, not itself
+    np.testing.assert_array_equal(a.states, b.states)
+    assert not np.array_equal(a.states, c.states)  # the seed reaches the agents
+    # 3 agents consensing: the centroid is kept up to the random terms, they contract.
+    spread = np.ptp(a.states[-1], axis=0).max()
+    assert spread < 0.3 * np.ptp(a.states[0], axis=0).max()  # 0.925^20 = 0.21
+    assert a.messages_sent.tolist() == [20, 20, 20]
+    assert len(a.calls[1]) == 40 and a.calls[1][0].command is None
+
+
+def test_an_agent_that_never_decides_is_a_protocol_error():
+    class Mute(Echo):
+        def step(self, t, measurement, inbox):
+            return StepOutput(None, [], {})
+
+    with pytest.raises(RuntimeError, match=f"after {MAX_ROUNDS} exchange rounds"):
+        _run([Echo(0), Mute(1)])
+
+
+def test_the_stop_rule_ends_the_run_after_its_step():
+    trace = _run([Echo(i) for i in range(2)], stop=lambda k, x, info: k == 4)
+    assert trace.stopped and trace.commands.shape == (5, 2, 3) and len(trace.states) == 6
+
+
+def test_check_agent_passes_an_honest_agent_and_catches_the_dishonest():
+    trace = _run([Echo(i) for i in range(3)], record_calls=[2])
+    seed = agent_seeds(0, 3)[2]
+    check_agent(lambda: Echo(2), trace.calls[2], seed=seed)
+    with pytest.raises(AssertionError, match="depends on something"):
+        check_agent(lambda: Echo(2), trace.calls[2], seed=seed + 1)  # not the run's seed
+
+    world = {"x": 0.0}
+
+    class Peeking(Echo):  # reads a global the replay does not reproduce
+        def step(self, t, measurement, inbox):
+            out = super().step(t, measurement, inbox)
+            world["x"] += 1.0
+            if out.command is None:
+                return out
+            return StepOutput(out.command + world["x"], [], out.info)
+
+    world_trace = _run([Echo(0), Echo(1), Peeking(2)], record_calls=[2])
+    world["x"] = 0.0
+    with pytest.raises(AssertionError, match="depends on something"):
+        check_agent(lambda: Peeking(2), world_trace.calls[2], seed=seed)
+
+    @dataclass(frozen=True)
+    class Raw(Message):  # a dataclass that is not a registered message
+        value: float
+
+    class Unregistered(Echo):
+        def step(self, t, measurement, inbox):
+            out = super().step(t, measurement, inbox)
+            return StepOutput(out.command, [Post(Raw(2, 0, 1.0))], out.info)
+
+    with pytest.raises(TypeError, match="not a registered message"):
+        _run([Echo(0), Echo(1), Unregistered(2)])  # the transport cannot size it
+    with pytest.raises(AssertionError, match="not a registered message"):
+        check_agent(lambda: Unregistered(2), trace.calls[2], seed=seed)
+
+
+def test_array_fields_may_vary_only_in_their_leading_dimension():
+    with pytest.raises(ValueError, match="leading"):
+        array(3, None)
