@@ -9,11 +9,12 @@ from numpy.testing import assert_allclose
 from mascot.controllers.coverage_nmpc import AgentLimits, CoverageNmpc, smooth_inf_norm
 from mascot.controllers.nmpc import SolveResult
 from mascot.errors import SolverFallbackWarning
+from mascot.models.dynamics import SingleIntegrator
 
 N = 4
 COMMON = dict(
     n_agents=N,
-    ts=0.1,
+    model=SingleIntegrator(0.1),
     n_p=5,
     n_c=2,
     r_overlap=0.4,

@@ -176,3 +176,16 @@ def test_twin_conformance_check_accepts_both_twins_and_rejects_a_sign_error():
 
     with pytest.raises(AssertionError, match="differ"):
         check_casadi_twin(SignError(0.1), rng=rng)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(finite, min_size=3, max_size=3), st.integers(1, 12), st.floats(0.01, 1.0))
+def test_single_integrator_rollout_is_the_step_repeated(x0, steps, ts):
+    model = SingleIntegrator(ts)
+    u = np.random.default_rng(steps).uniform(-1.0, 1.0, (steps, 3))
+    x, expected = np.array(x0), []
+    for k in range(steps):
+        x = model.step(x, u[k])
+        expected.append(x)
+    # round-off of a sum of at most 12 terms of |ts u| <= 1 m on positions up to 100 m
+    assert_allclose(model.rollout(np.array(x0), u), expected, rtol=0, atol=1e-12)

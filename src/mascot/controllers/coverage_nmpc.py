@@ -41,6 +41,7 @@ import numpy as np
 
 from mascot.controllers.nmpc import Backend, NlpProblem, NmpcSolver, make_solver
 from mascot.errors import SolverFallbackWarning
+from mascot.models.dynamics import SingleIntegrator
 
 __all__ = [
     "AgentLimits",
@@ -72,12 +73,13 @@ def smooth_inf_norm(dx, dy, eps: float):
     return 0.5 * (ax + ay + ca.sqrt((ax - ay) ** 2 + eps * eps))
 
 
-def _predict(s0, inputs, *, ts: float, n_p: int):
-    """States s(t+1..t+Np) of (4.1) with inputs held after the control horizon; (3, Np)."""
+def _predict(model: SingleIntegrator, s0, inputs, *, n_p: int):
+    """States s(t+1..t+Np) of the model (4.1) with inputs held after the control horizon,
+    (3, Np): the CasADi twin of the step the plant integrates."""
     n_c = len(inputs)
     states, s = [], s0
     for k in range(n_p):
-        s = s + ts * inputs[min(k, n_c - 1)]
+        s = model.step_casadi(s, inputs[min(k, n_c - 1)])
         states.append(s)
     return ca.horzcat(*states)
 
@@ -95,7 +97,7 @@ class CoverageNmpc:
         index: int,
         n_agents: int,
         limits: AgentLimits,
-        ts: float,
+        model: SingleIntegrator,
         n_p: int,
         n_c: int,
         r_overlap: float,
@@ -108,7 +110,8 @@ class CoverageNmpc:
         self.index = index
         self.n_agents = n_agents
         self.limits = limits
-        self.ts = ts
+        self.model = model
+        self.ts = model.ts
         self.n_p = n_p
         self.n_c = n_c
         self.is_leader = index == 0
@@ -177,7 +180,7 @@ class CoverageNmpc:
         w_p, w_z, w_u, w_du = (weights[i] for i in range(4))
         u, inputs = self._input_block()
         t_epi = ca.SX.sym("t", n_p)
-        states = _predict(s0, inputs, ts=self.ts, n_p=n_p)
+        states = _predict(self.model, s0, inputs, n_p=n_p)
         res, g, lbg, ubg = self._common_terms(s0, u_prev, z_ref, w_z, w_u, w_du, inputs, states)
         err = states[:2, :] - x_ref
         for k in range(n_p):  # epigraph of ||X - X-bar||_inf, Eq. (4.11)
@@ -199,7 +202,7 @@ class CoverageNmpc:
         neighbour = ca.SX.sym("neighbour", n_o)
         u, inputs = self._input_block()
         slack = ca.SX.sym("slack", n_o)
-        states = _predict(s0, inputs, ts=self.ts, n_p=n_p)
+        states = _predict(self.model, s0, inputs, n_p=n_p)
         res, g, lbg, ubg = self._common_terms(s0, u_prev, z_ref, w_z, w_u, w_du, inputs, states)
 
         def overlap_residual(other):  # ||X_i - X_j||_inf - r (R_i + R_j), Eqs. (4.15), (4.18)
@@ -303,5 +306,4 @@ class CoverageNmpc:
         The first input is the one applied (see `applied`), the rest the plan's."""
         u = self.planned_inputs().copy()
         u[0] = self._u_prev
-        idx = np.minimum(np.arange(n_steps), self.n_c - 1)
-        return s0 + self.ts * np.cumsum(u[idx], axis=0)
+        return self.model.rollout(s0, u[np.minimum(np.arange(n_steps), self.n_c - 1)])

@@ -48,7 +48,7 @@ r_C = 5 mohm, K = 25 A/unit duty in both):
   from a delayed gain. With the thesis PI this loop is unstable for K above ~10.8 A/unit (at the
   full-load R = 2.4 ohm; lighter loads damp the resonance less: ~5.6 A/unit at 4.8 ohm, ~0.4 at
   no load), so with K = 25 it is unstable, and at no stable K does it settle within 5 samples
-  (best: 22 samples at K ~ 4.3 A/unit). See `mascot.controllers.pi.loop_analysis`.
+  (best: 22 samples at K ~ 4.3 A/unit). See `mascot.controllers.current_loop.loop_analysis`.
 """
 
 from __future__ import annotations
@@ -57,7 +57,6 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
-import control
 import numpy as np
 import scipy.linalg
 
@@ -68,7 +67,6 @@ __all__ = [
     "SLOW_FILTER",
     "ConverterParams",
     "EsrZero",
-    "converter_tf",
     "dc_gain_a",
     "discrete_converter_ss",
     "resonance_hz",
@@ -147,20 +145,6 @@ def resonance_hz(params: ConverterParams) -> float:
 def dc_gain_a(params: ConverterParams) -> float:
     """A per unit duty, steady-state gain G(0) = K / (1 + r_L/R) of Eq. (8.15)."""
     return params.gain_a / (1.0 + params.r_l_ohm / params.r_load_ohm)
-
-
-def converter_tf(params: ConverterParams) -> control.TransferFunction:
-    """Continuous duty -> battery current transfer function of Eq. (8.15), A per unit duty.
-
-    With `params.esr_zero == "denominator"` (default, as printed in the thesis)
-    G = K / ((1 + r_C C s)(a2 s^2 + a1 s + a0)); with "numerator" G = K (1 + r_C C s) / (...).
-    a2 = L C, a1 = L/R + (r_L + r_C) C, a0 = 1 + r_L/R.
-    """
-    a2, a1, a0 = _filter_coefficients(params)
-    esr = [params.r_c_ohm * params.c_f, 1.0]
-    if params.esr_zero == "numerator":
-        return control.tf(np.multiply(esr, params.gain_a), [a2, a1, a0])
-    return control.tf([params.gain_a], np.polymul(esr, [a2, a1, a0]))
 
 
 def _continuous_ss(params: ConverterParams) -> tuple[np.ndarray, ...]:

@@ -32,6 +32,11 @@ class SingleIntegrator:
     def step_casadi(self, x, u):
         return x + self.ts * u
 
+    def rollout(self, x0: np.ndarray, inputs: np.ndarray) -> np.ndarray:
+        """States x(1..K) (K, 3) from x0 under the inputs (K, 3): `step` applied K times, in
+        closed form (x0 + Ts * cumulative sum), equal to the loop up to round-off."""
+        return np.asarray(x0, dtype=float) + self.ts * np.cumsum(inputs, axis=0)
+
 
 @dataclass(frozen=True)
 class DoubleIntegrator:

@@ -145,12 +145,13 @@ def build_swarm_mission(sc: SwarmPathScenario) -> SwarmMission:
             uxy_max=uxy, uz_max=nm.uz_max_mps, du_max=nm.du_max_mps, z_min=z_min, z_max=z_max
         )
 
+    model = SingleIntegrator(sc.simulation.ts_s)  # the plant and every NMPC's prediction
     controllers = [
         CoverageNmpc(
             index=i,
             n_agents=n,
             limits=limits(nm.leader_uxy_max_mps if i == 0 else nm.follower_uxy_max_mps),
-            ts=sc.simulation.ts_s,
+            model=model,
             n_p=nm.np,
             n_c=nm.nc,
             r_overlap=nm.r_overlap,
@@ -207,7 +208,7 @@ def build_swarm_mission(sc: SwarmPathScenario) -> SwarmMission:
     ]
     return SwarmMission(
         agents=agents,
-        model=SingleIntegrator(sc.simulation.ts_s),
+        model=model,
         path=path,
         field=build_field(sc),
         initial_positions=pos0,
