@@ -63,3 +63,27 @@ def test_every_agent_passes_the_conformance_check(system):
     seeds = agent_seeds(0, n)
     for i in range(n):
         check_agent(lambda i=i: make().agents[i], trace.calls[i], seed=seeds[i])
+
+
+def test_traffic_is_counted_message_by_message():
+    """Every step a ch. 4 agent sends its state (8 B header + 2 x 3 f8 = 56 B) and its plan
+    (8 + 2 B length + (Np + 1) x 3 f8 = 154 B for Np = 5); a follower adds its risk report
+    (8 + 8 = 16 B), the leader the swarm state (8 + 1 = 9 B)."""
+    from mascot.metrics.communication import communication_metrics
+
+    sc = load_scenario(
+        EXPERIMENTS_DIR / "ch4_sine_n5.toml", ["simulation.max_time_s=2", "swarm.n_agents=3"]
+    )
+    result = build_swarm_mission(sc).run()
+    steps = len(result.time) - 1
+    assert result.messages_sent.tolist() == [3 * steps] * 3
+    assert result.bytes_sent.tolist() == [steps * (56 + 154 + 9)] + [steps * (56 + 154 + 16)] * 2
+    assert (result.exchange_rounds == 4).all()
+    m = communication_metrics(result)
+    assert m["traffic_kbps"]["per_agent"][1] == pytest.approx(226 * 8 / 1e3 * 10)  # 10 Hz
+    # ch. 7: a state message per agent and step; the leader's reference (8 + 2 f8 = 24 B)
+    # once the mission runs.
+    sc7 = load_scenario(EXPERIMENTS_DIR / "ch7_grid_n9.toml", ["simulation.max_time_s=0.5"])
+    grid = build_grid_mission(sc7).run()
+    steps = len(grid.time) - 1
+    assert grid.bytes_sent.tolist() == [steps * (56 + 24)] + [steps * 56] * 8
