@@ -33,12 +33,44 @@ class NpzTrace:
         return cls(**values)
 
 
+@dataclass(frozen=True)
 class SwarmTrace(NpzTrace):
-    """What every swarm result (a frozen dataclass) has: `positions` (T+1, N, 3) m and the
-    camera `aperture_deg`, and what follows from them."""
+    """What every swarm result has, SI units, axis convention `(time, agent, dim)`.
 
+    Attributes
+    ----------
+    time : (T+1,) s
+    positions : (T+1, N, 3) m, columns x, y, z
+    inputs : (T, N, 3) the commands applied over [t_k, t_k+1) (velocities m/s for (4.1),
+        accelerations m/s^2 for (7.1))
+    bandwidth : (T+1, N) kbit/s measured by each agent at its position
+    path_ref : (T+1, 2) m, the leader's reference point on the path
+    path_xy : (M, 2) m, the predefined path sampled densely (for plots)
+    area_bounds : (4,) m, (xmin, ymin, xmax, ymax) of the target area
+    bandwidth_grid : (ny, nx) kbit/s, bandwidth at the grid nodes (for plots)
+    messages_sent, bytes_sent : (N,) int, what each agent sent over the run
+    exchange_rounds : (T,) int, exchange rounds the executor ran in each step
+    ts_s : control period, s
+    aperture_deg : camera aperture phi, deg
+    r_safe_m : safety radius R_safe, m (agents must stay 2 R_safe apart)
+    mission_complete : the leader reached the end of the path before the time limit
+    """
+
+    time: np.ndarray
     positions: np.ndarray
+    inputs: np.ndarray
+    bandwidth: np.ndarray
+    path_ref: np.ndarray
+    path_xy: np.ndarray
+    area_bounds: np.ndarray
+    bandwidth_grid: np.ndarray
+    messages_sent: np.ndarray
+    bytes_sent: np.ndarray
+    exchange_rounds: np.ndarray
+    ts_s: float
     aperture_deg: float
+    r_safe_m: float
+    mission_complete: bool
 
     @property
     def n_agents(self) -> int:
@@ -52,50 +84,21 @@ class SwarmTrace(NpzTrace):
 
 @dataclass(frozen=True)
 class SwarmResult(SwarmTrace):
-    """Everything a swarm mission produced, as arrays with SI units.
+    """A ch. 4 mission (`SwarmTrace` and what its NMPC agents add).
 
     Attributes
     ----------
-    time : (T+1,) s
-    positions : (T+1, N, 3) m, columns x, y, z
-    inputs : (T, N, 3) m/s, velocity commands applied over [t_k, t_k+1)
     z_ref : (T+1, N) m, reference altitude from the measured bandwidth, Eq. (4.19)
-    bandwidth : (T+1, N) kbit/s measured by each agent at its position
     recovery : (T,) bool, swarm in the recovery state during step k (Sec. 4.3)
-    path_ref : (T+1, 2) m, the leader's reference point on the path
     solve_ms : (T, N) ms, wall time of each agent's NMPC solve (not deterministic)
     solver_failed : (T, N) bool, solve failed and the shifted previous plan was applied
     safety_active : (T, N) bool, the safety filter changed the agent's command at step k
-    path_xy : (M, 2) m, the predefined path sampled densely (for plots)
-    area_bounds : (4,) m, (xmin, ymin, xmax, ymax) of the target area
-    bandwidth_grid : (ny, nx) kbit/s, bandwidth at the grid nodes (for plots)
     actuation_edges : (E, 2) int, the actuation graph's edges (Fig. 4.4.1)
-    messages_sent, bytes_sent : (N,) int, what each agent sent over the run
-    exchange_rounds : (T,) int, exchange rounds the executor ran in each step
-    ts_s : sampling time, s
-    aperture_deg : camera aperture phi, deg
-    r_safe_m : safety radius R_safe, m (agents must stay 2 R_safe apart)
-    mission_complete : the leader reached the end of the path before max_time_s
     """
 
-    time: np.ndarray
-    positions: np.ndarray
-    inputs: np.ndarray
     z_ref: np.ndarray
-    bandwidth: np.ndarray
     recovery: np.ndarray
-    path_ref: np.ndarray
     solve_ms: np.ndarray
     solver_failed: np.ndarray
     safety_active: np.ndarray
-    path_xy: np.ndarray
-    area_bounds: np.ndarray
-    bandwidth_grid: np.ndarray
     actuation_edges: np.ndarray
-    messages_sent: np.ndarray
-    bytes_sent: np.ndarray
-    exchange_rounds: np.ndarray
-    ts_s: float
-    aperture_deg: float
-    r_safe_m: float
-    mission_complete: bool
