@@ -18,25 +18,20 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from matplotlib.figure import Figure
 
-from mascot.controllers.pi import (
-    THESIS_PI_GAINS,
+from mascot.controllers.current_loop import (
     LoopReport,
-    PIGains,
     check_pi_stability,
     closed_loop_ss,
     loop_analysis,
     max_stable_gain_a,
-    pi_step,
-    pi_step_scalar,
-    pi_tf,
     simulate_current_loop,
 )
+from mascot.controllers.pi import THESIS_PI_GAINS, PIGains, pi_step, pi_step_scalar, pi_tf
 from mascot.errors import ConfigError
 from mascot.models.converter import (
     FAST_FILTER,
     SLOW_FILTER,
     ConverterParams,
-    converter_tf,
     dc_gain_a,
     discrete_converter_ss,
     resonance_hz,
@@ -59,34 +54,26 @@ def _with_gain(params: ConverterParams, gain: float) -> ConverterParams:
     return dataclasses.replace(params, gain_a=gain)
 
 
-# (i) Eq. (8.15) -------------------------------------------------------------------------------
-
-
-def test_tf_coefficients_are_eq_8_15_as_printed():
-    p = GENERIC
-    g = converter_tf(p)
+def eq_8_15(p: ConverterParams) -> control.TransferFunction:
+    """Eq. (8.15) written from its printed coefficients, the reference of the state space:
+    G = K / ((1 + r_C C s)(L C s^2 + (L/R + (r_L + r_C) C) s + 1 + r_L/R)), or with the ESR
+    term as a zero (K (1 + r_C C s) / (...)) for `esr_zero="numerator"`."""
     second = [p.l_h * p.c_f, p.l_h / p.r_load_ohm + (p.r_l_ohm + p.r_c_ohm) * p.c_f, 1.0]
     second[2] += p.r_l_ohm / p.r_load_ohm
-    den = np.polymul([p.r_c_ohm * p.c_f, 1.0], second)
-    num, tf_den = g.num[0][0], g.den[0][0]
-    scale = tf_den[0] / den[0]
-    np.testing.assert_allclose(tf_den / scale, den, rtol=1e-12)
-    np.testing.assert_allclose(num / scale, [p.gain_a], rtol=1e-12)
-    assert g.zeros().size == 0  # the ESR term is a pole, as printed
+    esr = [p.r_c_ohm * p.c_f, 1.0]
+    if p.esr_zero == "numerator":
+        return control.tf(np.multiply(esr, p.gain_a), second)
+    return control.tf([p.gain_a], np.polymul(esr, second))
 
 
-def test_tf_numerator_option_puts_esr_zero_on_top():
-    p = dataclasses.replace(GENERIC, esr_zero="numerator")
-    g = converter_tf(p)
-    np.testing.assert_allclose(g.zeros(), [-1.0 / (p.r_c_ohm * p.c_f)], rtol=1e-9)
-    assert g.poles().size == 2
+# (i) Eq. (8.15) -------------------------------------------------------------------------------
 
 
 @pytest.mark.parametrize("params", [GENERIC, FAST_FILTER, SLOW_FILTER], ids=str)
 def test_dc_gain_and_resonance_agree_with_the_transfer_function(params):
     """`dc_gain_a` and `resonance_hz` (closed forms) against the poles and DC gain of the
     transfer function built from (8.15)."""
-    g = converter_tf(params)
+    g = eq_8_15(params)
     assert dc_gain_a(params) == pytest.approx(float(control.dcgain(g)), rel=1e-9)
     complex_poles = [p for p in g.poles() if abs(p.imag) > 0]
     assert len(complex_poles) == 2
@@ -128,7 +115,7 @@ def test_discrete_ss_matches_control_c2d(params, esr):
     assert np.all(d == 0.0)
     t = np.arange(40) * TS
     _, ours = control.step_response(control.ss(a, b, c, d, TS), T=t)
-    _, ref = control.step_response(control.c2d(converter_tf(params), TS, "zoh"), T=t)
+    _, ref = control.step_response(control.c2d(eq_8_15(params), TS, "zoh"), T=t)
     np.testing.assert_allclose(np.squeeze(ours), np.squeeze(ref), rtol=1e-6, atol=1e-9)
 
 

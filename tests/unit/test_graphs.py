@@ -1,4 +1,4 @@
-"""Graph theory, consensus and formation of thesis Sec. 2.2 and the actuation graph of Sec. 4.4.
+"""Graph theory and consensus of thesis Sec. 2.2 and the actuation graph of Sec. 4.4.
 
 Every expected value is independent of graphs.py: matrices written by hand (the thesis' Fig.
 2.2.1 example among them), Laplacian spectra known in closed form, connectivity from scipy,
@@ -22,15 +22,12 @@ from mascot.communication.graphs import (
     complete_graph,
     consensus_rhs,
     degree_matrix,
-    formation_rhs,
     is_connected,
     laplacian,
     line_graph,
     max_consensus_step,
     max_degree,
     ring_graph,
-    simulate_consensus,
-    star_graph,
 )
 from mascot.errors import ConfigError
 
@@ -42,6 +39,13 @@ EXAMPLE_AVERAGE = np.array([1.0, 2.0])  # ((0 + 4 - 1) / 3, (0 + 1 + 5) / 3)
 
 def directed_edges(n: int, edges: list[tuple[int, int]]) -> np.ndarray:
     return adjacency_from_edges(n, edges, directed=True)
+
+
+def iterate(X: np.ndarray, A: np.ndarray, ts: float, steps: int) -> np.ndarray:
+    """X(k+1) = X(k) + ts U(X(k)): Eq. (2.4) sampled by forward Euler, after `steps` steps."""
+    for _ in range(steps):
+        X = X + ts * consensus_rhs(X, A)
+    return X
 
 
 def disagreement(X: np.ndarray) -> float:
@@ -87,13 +91,12 @@ def test_three_agent_example_matrices_match_thesis():
 
 def test_three_agent_example_discrete_consensus_reaches_average():
     A = adjacency_from_edges(3, EXAMPLE_EDGES)
-    X = simulate_consensus(EXAMPLE_X0, A, ts=0.5, steps=80)
-    assert X.shape == (81, 3, 2)
-    np.testing.assert_array_equal(X[0], EXAMPLE_X0)
     # One forward-Euler step X0 + 0.5 U(X0), with U from the hand computation above.
-    np.testing.assert_allclose(X[1], [[1.5, 3.0], [2.0, 0.5], [-0.5, 2.5]], atol=1e-15)
+    X1 = iterate(EXAMPLE_X0, A, 0.5, 1)
+    np.testing.assert_allclose(X1, [[1.5, 3.0], [2.0, 0.5], [-0.5, 2.5]], atol=1e-15)
     # eig(I - 0.5 L) = {1, 0.5, -0.5}: the spread shrinks by 0.5**80 ~ 1e-24 (round-off only).
-    np.testing.assert_allclose(X[-1], np.tile(EXAMPLE_AVERAGE, (3, 1)), atol=1e-12)
+    X = iterate(X1, A, 0.5, 79)
+    np.testing.assert_allclose(X, np.tile(EXAMPLE_AVERAGE, (3, 1)), atol=1e-12)
 
 
 # -- builders against hand-written matrices and closed-form spectra --------------------------
@@ -114,11 +117,7 @@ def test_builders_match_hand_written_matrices():
             [-1, 0, 0, -1, 2],
         ],
     )
-    np.testing.assert_array_equal(
-        star_graph(4, center=2), [[0, 0, 1, 0], [0, 0, 1, 0], [1, 1, 0, 1], [0, 0, 1, 0]]
-    )
     np.testing.assert_array_equal(complete_graph(3), [[0, 1, 1], [1, 0, 1], [1, 1, 0]])
-    assert max_degree(star_graph(6, center=4)) == 5
     assert max_degree(ring_graph(7)) == 2
     assert max_degree(complete_graph(6)) == 5
 
@@ -130,7 +129,7 @@ def test_laplacian_spectra_of_standard_graphs(n):
         "path": (line_graph(n), 2 - 2 * np.cos(np.pi * k / n)),
         "ring": (ring_graph(n), 2 - 2 * np.cos(2 * np.pi * k / n)),
         "complete": (complete_graph(n), [0] + [n] * (n - 1)),
-        "star": (star_graph(n), [0] + [1] * (n - 2) + [n]),
+        "star": (actuation_graph(n), [0] + [1] * (n - 2) + [n]),
     }
     for name, (A, spectrum) in known.items():
         lam = np.linalg.eigvalsh(laplacian(A))
@@ -194,13 +193,13 @@ def test_laplacian_of_undirected_graphs(graph, seed):
 def test_consensus_below_the_bound_converges_to_the_average(graph, seed, fraction):
     A = adjacency_from_edges(*graph)
     X0 = np.random.default_rng(seed).normal(size=(A.shape[0], 3))
-    X = simulate_consensus(X0, A, ts=fraction * max_consensus_step(A), steps=4000)
+    X = iterate(X0, A, fraction * max_consensus_step(A), 4000)
     # 1^T L = 0, so the mean is invariant up to round-off (states ~ 1).
-    np.testing.assert_allclose(X.mean(axis=1), np.tile(X0.mean(axis=0), (4001, 1)), atol=1e-9)
+    np.testing.assert_allclose(X.mean(axis=0), X0.mean(axis=0), atol=1e-9)
     # Per step the spread shrinks by a factor <= max(0.9, 1 - 0.4 lambda_2 / lambda_max), and for
     # n <= 7 lambda_2 >= 4 / (n diam) >= 2/21 and lambda_max <= n, so the factor is <= 1 - 1/184:
     # 4000 steps leave < 4e-10 of an initial spread of a few units.
-    np.testing.assert_allclose(X[-1], np.tile(X0.mean(axis=0), (A.shape[0], 1)), atol=1e-8)
+    np.testing.assert_allclose(X, np.tile(X0.mean(axis=0), (A.shape[0], 1)), atol=1e-8)
 
 
 @settings(max_examples=100, deadline=None)
@@ -209,14 +208,9 @@ def test_consensus_above_the_bound_diverges(graph, seed):
     A = adjacency_from_edges(*graph)
     X = np.random.default_rng(seed).normal(size=(A.shape[0], 2))
     ts = 1.1 * max_consensus_step(A)
-    with pytest.raises(ConfigError, match="ts must be in"):
-        simulate_consensus(X, A, ts=ts, steps=1)
     # The lambda_max mode of X(k+1) = X(k) + ts U(X(k)) is multiplied by 1 - 2.2 = -1.2 per
     # step: after 200 steps by 1.2**200 ~ 7e15.
-    start = disagreement(X)
-    for _ in range(200):
-        X = X + ts * consensus_rhs(X, A)
-    assert disagreement(X) > 1e8 * start
+    assert disagreement(iterate(X, A, ts, 200)) > 1e8 * disagreement(X)
 
 
 # -- directed graphs: an edge (i, j) means that j listens to i ------------------------------
@@ -242,10 +236,10 @@ def test_directed_star_follows_the_leader(n):
     A = directed_edges(n, [(0, i) for i in range(1, n)])
     assert max_degree(A) == 1  # every follower hears one agent; the leader's out-degree is n-1
     X0 = np.arange(2.0 * n).reshape(n, 2) ** 2 - 5.0
-    X = simulate_consensus(X0, A, ts=0.5, steps=100)
+    X = iterate(X0, A, 0.5, 100)
     # The leader hears nobody, so it stays put and every follower converges to it (0.5**100).
-    np.testing.assert_array_equal(X[:, 0], np.tile(X0[0], (101, 1)))
-    np.testing.assert_allclose(X[-1], np.tile(X0[0], (n, 1)), atol=1e-12)
+    np.testing.assert_array_equal(X[0], X0[0])
+    np.testing.assert_allclose(X, np.tile(X0[0], (n, 1)), atol=1e-12)
 
 
 @settings(max_examples=100, deadline=None)
@@ -261,73 +255,11 @@ def test_directed_laplacian_counts_in_degrees(graph, seed):
     # Agents that hear nobody never move, whatever the others do.
     X0 = np.random.default_rng(seed).normal(size=(n, 2))
     bound = max_consensus_step(A)
-    X = simulate_consensus(X0, A, ts=min(0.5 * bound, 1.0), steps=20)
+    X = iterate(X0, A, min(0.5 * bound, 1.0), 20)
     deaf = [j for j in range(n) if in_degree[j] == 0]
-    np.testing.assert_array_equal(X[:, deaf], np.broadcast_to(X0[deaf], (21, len(deaf), 2)))
+    np.testing.assert_array_equal(X[deaf], X0[deaf])  # their input is exactly 0 every step
     weakly, _ = connected_components(A, directed=True, connection="weak")
     assert is_connected(A) == (weakly == 1)
-
-
-# -- distance-based formation, Eq. (2.5) ---------------------------------------------------
-
-
-def test_formation_input_by_hand():
-    # Two agents at the origin that should stand 2 m apart along x (d_01 = X_0 - X_1 = (2, 0)):
-    # agent 0 is pushed towards +x and agent 1 towards -x, opening the gap.
-    A = line_graph(2)
-    offsets = np.zeros((2, 2, 2))
-    offsets[0, 1] = [2.0, 0.0]
-    offsets[1, 0] = [-2.0, 0.0]
-    np.testing.assert_array_equal(formation_rhs(np.zeros((2, 2)), A, offsets), [[2, 0], [-2, 0]])
-    # Already 2 m apart: no input.
-    at_shape = np.array([[3.0, 1.0], [1.0, 1.0]])
-    np.testing.assert_array_equal(formation_rhs(at_shape, A, offsets), 0.0)
-
-
-def test_formation_ignores_offsets_between_non_neighbours():
-    A = line_graph(3)  # 0-1-2: agents 0 and 2 do not hear each other
-    rng = np.random.default_rng(7)
-    X = rng.normal(size=(3, 2))
-    offsets = rng.normal(size=(3, 3, 2))
-    garbage = offsets.copy()
-    garbage[0, 2] = garbage[2, 0] = [1e6, -1e6]
-    garbage[[0, 1, 2], [0, 1, 2]] = 1e6  # d_ii
-    np.testing.assert_array_equal(formation_rhs(X, A, garbage), formation_rhs(X, A, offsets))
-
-
-@settings(max_examples=50, deadline=None)
-@given(undirected_edge_lists(min_n=2, max_n=6, connected=True), st.integers(0, 2**32 - 1))
-def test_formation_reaches_shape_up_to_translation(graph, seed):
-    A = adjacency_from_edges(*graph)
-    rng = np.random.default_rng(seed)
-    n = A.shape[0]
-    P = rng.uniform(-5.0, 5.0, size=(n, 2))
-    offsets = P[:, None, :] - P[None, :, :]  # d_ij = P_i - P_j, the desired X_i - X_j
-    # The shape itself, anywhere, is an equilibrium.
-    np.testing.assert_allclose(formation_rhs(P + [3.0, -7.0], A, offsets), 0.0, atol=1e-12)
-    X0 = rng.uniform(-10.0, 10.0, size=(n, 2))
-    X = X0.copy()
-    ts = 0.5 * max_consensus_step(A)
-    # Per-step contraction <= 1 - lambda_2 / lambda_max <= 1 - (2/15) / 6 for n <= 6, so 3000
-    # forward-Euler steps shrink the error by < 1e-28; 1e-8 m is a round-off-level tolerance.
-    for _ in range(3000):
-        X = X + ts * formation_rhs(X, A, offsets)
-    # Undirected: the mean of X - P is invariant, so the translation is the initial one.
-    translation = (X0 - P).mean(axis=0)
-    np.testing.assert_allclose(X - P, np.tile(translation, (n, 1)), atol=1e-8)
-
-
-def test_directed_formation_places_followers_around_the_leader():
-    n = 4
-    A = directed_edges(n, [(0, i) for i in range(1, n)])
-    P = np.array([[0.0, 0.0], [2.0, 0.0], [0.0, 2.0], [-2.0, -2.0]])
-    offsets = P[:, None, :] - P[None, :, :]
-    X0 = np.array([[10.0, 5.0], [0.0, 0.0], [-3.0, 4.0], [1.0, 1.0]])
-    X = X0.copy()
-    for _ in range(100):  # ts = 0.5 halves every follower's error per step
-        X = X + 0.5 * formation_rhs(X, A, offsets)
-    np.testing.assert_array_equal(X[0], X0[0])  # the leader hears nobody
-    np.testing.assert_allclose(X, X0[0] + P, atol=1e-12)
 
 
 # -- the actuation graph of Sec. 4.4 -------------------------------------------------------
@@ -379,30 +311,15 @@ def test_bad_inputs_raise():
         actuation_graph(1)
     with pytest.raises(ConfigError, match="ring needs"):
         ring_graph(2)
-    with pytest.raises(ConfigError, match="center"):
-        star_graph(3, center=3)
     with pytest.raises(ConfigError, match="square"):
         laplacian(np.zeros((2, 3)))
-    A = adjacency_from_edges(3, EXAMPLE_EDGES)
-    with pytest.raises(ConfigError, match="steps"):
-        simulate_consensus(EXAMPLE_X0, A, ts=0.5, steps=-1)
-    with pytest.raises(ConfigError, match="X0"):
-        simulate_consensus(EXAMPLE_X0[:2], A, ts=0.5, steps=1)
-    with pytest.raises(ConfigError, match="offsets"):
-        formation_rhs(EXAMPLE_X0, A, np.zeros((3, 3, 3)))
 
 
-def test_sampling_time_outside_the_stable_range_raises():
-    A = adjacency_from_edges(3, EXAMPLE_EDGES)  # lambda_max = 3: stable iff 0 < ts < 2/3
-    simulate_consensus(EXAMPLE_X0, A, ts=0.66, steps=1)
-    for ts in (0.0, -0.1, 0.67, 1.0):
-        with pytest.raises(ConfigError, match="ts must be in"):
-            simulate_consensus(EXAMPLE_X0, A, ts=ts, steps=1)
+def test_one_over_d_max_is_outside_the_bound_of_a_single_edge():
     # ts = 1/D_max is not enough for a single edge: the two agents swap places forever.
     edge = line_graph(2)
     X = np.array([[0.0], [1.0]])
     swapped = X + 1.0 * consensus_rhs(X, edge)
     np.testing.assert_array_equal(swapped, [[1.0], [0.0]])
     np.testing.assert_array_equal(swapped + 1.0 * consensus_rhs(swapped, edge), X)
-    with pytest.raises(ConfigError, match="ts must be in"):
-        simulate_consensus(X, edge, ts=1.0, steps=1)
+    assert max_consensus_step(edge) == 1.0  # an exclusive bound: ts = 1 is outside

@@ -41,6 +41,24 @@ COMMON = {
 }
 
 
+def totals(n_batteries: int, mode_time_s=()) -> dict[str, object]:
+    """Running totals of a hand-made trace. The figures read only `totals_mode_time_s` (empty:
+    the fractions of time come from the trace); the rest is NaN."""
+    nan = float("nan")
+    return {
+        "totals_duration_s": nan,
+        "totals_circulating_events": 0,
+        "totals_circulating_events_reference": 0,
+        "totals_max_residual_a": nan,
+        "totals_max_dev_v": nan,
+        "totals_shed_ah": nan,
+        "totals_curtailed_ah": nan,
+        "totals_charge_ah": np.full(n_batteries, nan),
+        "totals_mode_time_s": np.asarray(mode_time_s, dtype=float),
+        "totals_load_estimate_error_a": np.full(3, nan),
+    }
+
+
 def ideal_result(n_samples: int = 2000, dt: float = 1.0, seed: int = 0) -> MicrogridResult:
     """N = 3 batteries, M = 3 sources; quarters of the run in modes 1, 2, 3, 4 (plus noise)."""
     rng = np.random.default_rng(seed)
@@ -80,6 +98,7 @@ def ideal_result(n_samples: int = 2000, dt: float = 1.0, seed: int = 0) -> Micro
         plant="ideal",
         v_nom_v=V_NOM,
         res_names=("PV", "wind", "PV 2"),
+        **totals(3),
     )
 
 
@@ -114,7 +133,7 @@ def converter_result(n_samples: int = 600, ts: float = 1e-3) -> MicrogridResult:
         plant="converter",
         v_nom_v=V_NOM,
         res_names=(),
-        totals={"mode_time_s": np.array([0.0, 0.0, 0.3, 0.3, 0.0])},
+        **totals(3, mode_time_s=[0.0, 0.0, 0.3, 0.3, 0.0]),
     )
 
 

@@ -7,16 +7,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mascot.environment.profiles import (
-    MAX_SAMPLES,
-    DayProfiles,
-    load_profile_csv,
-    real_day,
-    save_profile_csv,
-    surplus_day,
-    synthetic_day,
-    wind_power_fraction,
-)
+from mascot.environment.profile_csv import load_profile_csv, save_profile_csv
+from mascot.environment.profiles import MAX_SAMPLES, DayProfiles
+from mascot.environment.real_day import real_day, wind_power_fraction
+from mascot.environment.synthetic_days import surplus_day, synthetic_day
 from mascot.errors import ConfigError
 
 pytest.importorskip("pvlib")

@@ -10,7 +10,7 @@ from __future__ import annotations
 import hashlib
 import json
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 from pydantic import BaseModel
@@ -121,7 +121,7 @@ def _microgrid_simulate(sc: MicrogridScenario, progress: ProgressCallback | None
     from mascot.scenarios.build_microgrid import run_microgrid
 
     result = run_microgrid(sc, progress)
-    return result, microgrid_metrics(result, consensus_tolerance=sc.consensus.consensus_tolerance)
+    return result, microgrid_metrics(result)
 
 
 def _microgrid_note(sc: MicrogridScenario) -> str | None:
@@ -144,16 +144,6 @@ def _microgrid_plot(sc: MicrogridScenario, result, folder: Path) -> None:
     from mascot.plots.microgrid import save_microgrid_plots
 
     save_microgrid_plots(result, folder)
-    if sc.simulation.plant == "converter":  # the current loop used, beside the slow filter
-        from mascot.controllers.pi import loop_analysis
-        from mascot.models.converter import SLOW_FILTER
-        from mascot.plots.converter import plot_current_loop
-        from mascot.scenarios.build_microgrid import converter_setup
-
-        params, gains, report = converter_setup(sc)
-        slow = loop_analysis(replace(SLOW_FILTER, gain_a=params.gain_a), gains)
-        fig = plot_current_loop(report, slow)
-        fig.savefig(folder / "current_loop.png", dpi=130)
 
 
 RUNNERS: dict[type[BaseModel], Runner] = {

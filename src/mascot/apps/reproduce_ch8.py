@@ -51,7 +51,8 @@ def _loop(report) -> dict:
 
 def ch8_summary(results: dict[str, dict], out_dir: Path) -> dict:
     """The examples' metrics, the current-loop designs, and the bus-voltage figure."""
-    from mascot.controllers.pi import THESIS_PI_GAINS, loop_analysis
+    from mascot.controllers.current_loop import loop_analysis
+    from mascot.controllers.pi import THESIS_PI_GAINS
     from mascot.models.converter import FAST_FILTER, SLOW_FILTER
     from mascot.plots.microgrid import plot_bus_voltage
     from mascot.simulation.microgrid_results import MicrogridResult

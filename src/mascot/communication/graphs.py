@@ -1,4 +1,4 @@
-"""Communication graphs, consensus and distance-based formation (thesis Sec. 2.2, Sec. 4.4).
+"""Communication graphs and consensus (thesis Sec. 2.2) and the actuation graph (Sec. 4.4).
 
 Conventions
 -----------
@@ -25,15 +25,12 @@ __all__ = [
     "complete_graph",
     "consensus_rhs",
     "degree_matrix",
-    "formation_rhs",
     "is_connected",
     "laplacian",
     "line_graph",
     "max_consensus_step",
     "max_degree",
     "ring_graph",
-    "simulate_consensus",
-    "star_graph",
 ]
 
 ACTUATION_KINDS = ("star", "star_chain")
@@ -91,13 +88,6 @@ def ring_graph(n: int) -> np.ndarray:
 def line_graph(n: int) -> np.ndarray:
     """(n, n) adjacency of the undirected path ``0-1-...-(n-1)`` (a tree)."""
     return adjacency_from_edges(n, [(i, i + 1) for i in range(n - 1)])
-
-
-def star_graph(n: int, center: int = 0) -> np.ndarray:
-    """(n, n) adjacency of the undirected star with every node linked to ``center``."""
-    if not 0 <= center < n:
-        raise ConfigError(f"star center must be in 0..{n - 1}, got {center}")
-    return adjacency_from_edges(n, [(center, i) for i in range(n) if i != center])
 
 
 def actuation_graph(n_agents: int, kind: str = "star") -> np.ndarray:
@@ -173,38 +163,6 @@ def consensus_rhs(X: np.ndarray, A: np.ndarray) -> np.ndarray:
     return -laplacian(A) @ np.asarray(X, dtype=float)
 
 
-def formation_rhs(X: np.ndarray, A: np.ndarray, offsets: np.ndarray) -> np.ndarray:
-    """Distance-based formation input, Eq. (2.5), with the sign fixed so that it converges.
-
-    ``U_i = -sum_j a_ij e_ij = sum_j a_ij (X_j - X_i + d_ij)`` with ``e_ij = X_i - X_j - d_ij``.
-
-    Thesis ambiguity: (2.5) prints ``X_j - X_i - d_ij`` while defining the error as
-    ``e_ij = X_i - X_j - d_ij``; taken together these do not make ``e_ij = 0`` an equilibrium.
-    We keep the error definition, i.e. ``d_ij`` is the desired displacement ``X_i - X_j``; the
-    printed (2.5) is the same law with ``d_ij`` read as ``X_j - X_i``. With consistent offsets
-    ``d_ij = P_i - P_j`` this is consensus on ``X - P`` (``U = -L (X - P)``), so for a connected
-    undirected graph the agents reach the shape ``P`` up to a common translation.
-
-    Parameters
-    ----------
-    X : (N, d) agent states
-    A : (N, N) adjacency, row ``i`` = agents that ``i`` listens to
-    offsets : (N, N, d), ``offsets[i, j] = d_ij``, desired ``X_i - X_j``; only entries with
-        ``a_ij != 0`` are used
-
-    Returns
-    -------
-    U : (N, d)
-    """
-    X = np.asarray(X, dtype=float)
-    A = _as_adjacency(A)
-    offsets = np.asarray(offsets, dtype=float)
-    expected = (*A.shape, X.shape[-1])
-    if offsets.shape != expected:
-        raise ConfigError(f"offsets must have shape (N, N, d) = {expected}, got {offsets.shape}")
-    return consensus_rhs(X, A) + np.einsum("ij,ijk->ik", A, offsets)
-
-
 def max_consensus_step(A: np.ndarray) -> float:
     """Supremum of the sampling times for which the discrete consensus iteration converges.
 
@@ -227,37 +185,3 @@ def max_consensus_step(A: np.ndarray) -> float:
     if nonzero.size == 0:
         return float("inf")
     return float(np.min(2.0 * nonzero.real / np.abs(nonzero) ** 2))
-
-
-def simulate_consensus(X0: np.ndarray, A: np.ndarray, *, ts: float, steps: int) -> np.ndarray:
-    """Discrete-time consensus ``X(k+1) = X(k) - ts L X(k)`` (Sec. 2.2.2, discrete-time case).
-
-    This is the forward-Euler sampling of Eq. (2.4).
-
-    Parameters
-    ----------
-    X0 : (N, d) initial states
-    A : (N, N) adjacency
-    ts : sampling time, must satisfy ``0 < ts < max_consensus_step(A)`` (``2 / lambda_max(L)``
-        for an undirected graph), otherwise the iteration does not converge
-    steps : number of iterations, ``>= 0``
-
-    Returns
-    -------
-    X : (steps+1, N, d) trajectory, ``X[0] = X0``
-    """
-    X0 = np.asarray(X0, dtype=float)
-    L = laplacian(A)
-    if X0.ndim != 2 or X0.shape[0] != L.shape[0]:
-        raise ConfigError(f"X0 must have shape (N, d) with N = {L.shape[0]}, got {X0.shape}")
-    ts_max = max_consensus_step(A)
-    if not 0.0 < ts < ts_max:
-        raise ConfigError(f"ts must be in (0, {ts_max:.6g}) for a stable consensus, got {ts}")
-    if steps < 0:
-        raise ConfigError(f"steps must be >= 0, got {steps}")
-    M = np.eye(L.shape[0]) - ts * L
-    X = np.empty((steps + 1, *X0.shape))
-    X[0] = X0
-    for k in range(steps):
-        X[k + 1] = M @ X[k]
-    return X

@@ -22,6 +22,8 @@ Choices where Eq. (8.12) is silent (docs/thesis-notes.md):
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
@@ -32,6 +34,7 @@ __all__ = [
     "MODE_CHARGE",
     "MODE_CURTAIL",
     "MODE_DEFICIT",
+    "DispatchParams",
     "battery_currents",
     "consensus_terms",
     "dispatch",
@@ -39,6 +42,35 @@ __all__ = [
 ]
 
 MODE_BALANCED, MODE_DEFICIT, MODE_CHARGE, MODE_CURTAIL = 1, 2, 3, 4  # Sec. 8.1.2, Modes 1-4
+
+
+class DispatchParams(NamedTuple):
+    """What the microgrid controller knows besides its readings (fixed for a run).
+
+    A named tuple of arrays and scalars, so the compiled functions take it as one argument.
+    Build it with float64 arrays and Python floats: numba compiles once per field type.
+
+    Attributes
+    ----------
+    capacity_ah : (N,) Ah, battery capacities C_i
+    adjacency : (N, N) adjacency a_ij of the batteries' communication graph
+    g : consensus gain of Eq. (8.10), 0 < g <= 1/D_max (8.4)
+    rating : (M,) A, rated currents of the RES units (load sharing, Eq. 8.9)
+    dt : s, the decision period Delta T (a battery is never asked for more than empties or
+        fills it within dt)
+    equal_tol : SoCs that differ by no more than this share by capacity, Eq. (8.8)
+    mode_tol : A, |I_error| <= mode_tol is Mode 1 (batteries idle)
+    i_limit : (N,) A, bound on each battery's current magnitude (inf if none)
+    """
+
+    capacity_ah: np.ndarray
+    adjacency: np.ndarray
+    g: float
+    rating: np.ndarray
+    dt: float
+    equal_tol: float
+    mode_tol: float
+    i_limit: np.ndarray
 
 
 @njit(cache=True)
@@ -86,22 +118,14 @@ def _water_fill(amount: float, weights: np.ndarray, limit: np.ndarray, out: np.n
 
 
 @njit(cache=True)
-def battery_currents(
-    soc: np.ndarray,
-    capacity_ah: np.ndarray,
-    adjacency: np.ndarray,
-    g: float,
-    i_error: float,
-    dt: float,
-    equal_tol: float,
-    i_limit: np.ndarray,
-) -> tuple:
+def battery_currents(soc: np.ndarray, i_error: float, params: DispatchParams) -> tuple:
     """Reference currents (N,) A for a mismatch `i_error` A, Eqs. (8.8), (8.11), (8.12).
 
-    `i_limit` (N,) A bounds each battery's current magnitude (its converter's range; inf if
-    none). Returns (currents, remainder): currents all have the sign of i_error (none charges
-    another); remainder is the part of i_error no battery can take this step.
+    `params.i_limit` (N,) A bounds each battery's current magnitude (its converter's range;
+    inf if none). Returns (currents, remainder): currents all have the sign of i_error (none
+    charges another); remainder is the part of i_error no battery can take this step.
     """
+    capacity_ah, dt, i_limit = params.capacity_ah, params.dt, params.i_limit
     n = soc.shape[0]
     out = np.zeros(n)
     if i_error == 0.0:
@@ -120,8 +144,8 @@ def battery_currents(
     for i in range(n):
         if limit[i] > 0.0:
             by_capacity[i] = capacity_ah[i]
-    if hi - lo > equal_tol:
-        delta = consensus_terms(soc, adjacency, g)
+    if hi - lo > params.equal_tol:
+        delta = consensus_terms(soc, params.adjacency, params.g)
         for i in range(n):
             if limit[i] > 0.0 and i_error * delta[i] < 0.0:
                 weights[i] = capacity_ah[i] * 3600.0 / dt * abs(delta[i])  # |I_SoC_i|, (8.11)
@@ -151,17 +175,7 @@ def source_currents(target: float, available: np.ndarray, rating: np.ndarray) ->
 
 @njit(cache=True)
 def dispatch(
-    soc: np.ndarray,
-    capacity_ah: np.ndarray,
-    adjacency: np.ndarray,
-    g: float,
-    i_load: float,
-    available: np.ndarray,
-    rating: np.ndarray,
-    dt: float,
-    equal_tol: float,
-    mode_tol: float,
-    i_limit: np.ndarray,
+    soc: np.ndarray, i_load: float, available: np.ndarray, params: DispatchParams
 ) -> tuple:
     """One decision of the microgrid controller for an (estimated) load current i_load A.
 
@@ -173,10 +187,16 @@ def dispatch(
     """
     i_error = i_load - available.sum()
     n = soc.shape[0]
-    if abs(i_error) <= mode_tol:
+    if abs(i_error) <= params.mode_tol:
         return np.zeros(n), available.copy(), 0.0, MODE_BALANCED, i_error
-    i_batt, rest = battery_currents(soc, capacity_ah, adjacency, g, i_error, dt, equal_tol, i_limit)
+    i_batt, rest = battery_currents(soc, i_error, params)
     if i_error > 0.0:
         return i_batt, available.copy(), rest, MODE_DEFICIT, i_error
     mode = MODE_CURTAIL if soc.min() >= 1.0 else MODE_CHARGE
-    return i_batt, source_currents(i_load - i_batt.sum(), available, rating), 0.0, mode, i_error
+    return (
+        i_batt,
+        source_currents(i_load - i_batt.sum(), available, params.rating),
+        0.0,
+        mode,
+        i_error,
+    )

@@ -1,1 +1,1 @@
-"""Target areas and bandwidth fields (later: load/PV/wind profiles)."""
+"""Target areas, bandwidth fields and the microgrid's load/PV/wind profiles."""

@@ -1,4 +1,5 @@
-"""Metrics of a microgrid run: pure functions of a `MicrogridResult` and its running totals.
+"""Metrics of a microgrid run: pure functions of a `MicrogridResult` (its trace, its running
+totals and the consensus tolerance it records).
 
 Keys are stable snake_case with units in the name; `docs/scenarios.md` lists them.
 """
@@ -24,37 +25,37 @@ def consensus_time(time: np.ndarray, soc: np.ndarray, tolerance: float) -> float
     return float(time[above[-1] + 1])
 
 
-def _estimate_error(totals: dict) -> dict[str, float]:
+def _estimate_error(result: MicrogridResult) -> dict[str, float]:
     """p50, p95, max of |signalling estimate - true load| A over the steps."""
-    p50, p95, top = (float(x) for x in np.asarray(totals["load_estimate_error_a"]))
+    p50, p95, top = (float(x) for x in np.asarray(result.totals_load_estimate_error_a))
     return {"p50": p50, "p95": p95, "max": top}
 
 
-def microgrid_metrics(result: MicrogridResult, *, consensus_tolerance: float) -> dict[str, object]:
+def microgrid_metrics(result: MicrogridResult) -> dict[str, object]:
     """metrics.json of a microgrid run. Energies are at the nominal bus voltage (Wh = A h V)."""
-    tot = result.totals
     v = result.v_nom_v
-    mode_time = np.asarray(tot["mode_time_s"], dtype=float)
+    tolerance = result.consensus_tolerance
+    mode_time = np.asarray(result.totals_mode_time_s, dtype=float)
     return {
         "plant": result.plant,
         "n_batteries": int(result.soc.shape[1]),
-        "duration_s": float(tot["duration_s"]),
+        "duration_s": float(result.totals_duration_s),
         "soc_final": [float(x) for x in result.soc_final],
         "soc_spread_final": float(result.soc_final.max() - result.soc_final.min()),
-        "consensus_tolerance": float(consensus_tolerance),
-        "consensus_time_s": consensus_time(result.time, result.soc, consensus_tolerance),
-        "circulating_current_events": int(tot["circulating_events"]),
-        "circulating_current_events_reference": int(tot["circulating_events_reference"]),
-        "unserved_energy_wh": float(tot["shed_ah"]) * v,
-        "curtailed_energy_wh": float(tot["curtailed_ah"]) * v,
-        "bus_voltage_max_dev_v": float(tot["max_dev_v"]),
-        "bus_balance_max_residual_a": float(tot["max_residual_a"]),
+        "consensus_tolerance": float(tolerance),
+        "consensus_time_s": consensus_time(result.time, result.soc, tolerance),
+        "circulating_current_events": int(result.totals_circulating_events),
+        "circulating_current_events_reference": int(result.totals_circulating_events_reference),
+        "unserved_energy_wh": float(result.totals_shed_ah) * v,
+        "curtailed_energy_wh": float(result.totals_curtailed_ah) * v,
+        "bus_voltage_max_dev_v": float(result.totals_max_dev_v),
+        "bus_balance_max_residual_a": float(result.totals_max_residual_a),
         "time_in_mode_s": {f"mode_{k}": float(mode_time[k]) for k in range(1, 5)},
-        "load_estimate_error_a": _estimate_error(tot),
+        "load_estimate_error_a": _estimate_error(result),
         "charge_balance_error_ah": float(
             np.max(
                 np.abs(
-                    np.asarray(tot["charge_ah"])
+                    np.asarray(result.totals_charge_ah)
                     - result.capacity_ah * (result.soc[0] - result.soc_final)
                 )
             )

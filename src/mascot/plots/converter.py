@@ -1,22 +1,26 @@
 """Figure of the battery-converter current loop (thesis ch. 8, §8.1.4, Example 3).
 
 Compares a design meeting the thesis' "tracks the reference in 5 samples" claim with a slow
-1 mH / 1 mF filter, from two `mascot.controllers.pi.LoopReport`s. Both filters are our choices
-(the thesis gives no values for (8.15)); the PI gains and Ts are the thesis'. Built without
-pyplot.
+1 mH / 1 mF filter, from two `mascot.controllers.current_loop.LoopReport`s
+(`plot_current_loop`), or a converter-plant run's loop with the slow filter
+(`plot_run_current_loop`, from the result alone). Both filters are our choices (the thesis
+gives no values for (8.15)); the PI gains and Ts are the thesis'. Built without pyplot.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from mascot.controllers.pi import LoopReport
+from mascot.controllers.current_loop import LoopReport, loop_analysis
+from mascot.models.converter import SLOW_FILTER
+from mascot.simulation.microgrid_results import MicrogridResult
 
-__all__ = ["plot_current_loop"]
+__all__ = ["plot_current_loop", "plot_run_current_loop"]
 
 _FAST_COLOR = "tab:blue"
 _SLOW_COLOR = "tab:red"
@@ -219,3 +223,17 @@ def plot_current_loop(fast_report: LoopReport, slow_report: LoopReport) -> Figur
         fontsize=10,
     )
     return fig
+
+
+def plot_run_current_loop(result: MicrogridResult) -> Figure:
+    """`plot_current_loop` of the loop a converter-plant run used (its converter and PI, from
+    `MicrogridResult.current_loop`) beside the slow filter with the same plant gain K and PI.
+
+    Raises ValueError if the result records no current loop (ideal converters).
+    """
+    loop = result.current_loop()
+    if loop is None:
+        raise ValueError("the result records no current loop (ideal converters)")
+    params, gains = loop
+    slow = replace(SLOW_FILTER, gain_a=params.gain_a)
+    return plot_current_loop(loop_analysis(params, gains), loop_analysis(slow, gains))

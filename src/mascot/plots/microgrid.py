@@ -173,9 +173,9 @@ def mode_intervals(result: MicrogridResult) -> dict[int, np.ndarray]:
 def mode_fractions(result: MicrogridResult) -> dict[int, float]:
     """Fraction of the run's time spent in each mode 1-4.
 
-    From `totals["mode_time_s"]` (indexed by mode, counted over every controller sample) when
+    From `totals_mode_time_s` (indexed by mode, counted over every controller sample) when
     the run recorded it, else from the samples of the trace."""
-    mode_time = np.asarray(result.totals.get("mode_time_s", []), dtype=float).ravel()
+    mode_time = np.asarray(result.totals_mode_time_s, dtype=float).ravel()
     if mode_time.shape == (5,) and mode_time[1:].sum() > 0.0:
         share = mode_time[1:] / mode_time[1:].sum()
     else:
@@ -545,7 +545,8 @@ def save_microgrid_plots(result: MicrogridResult, out_dir: str | Path) -> list[P
     """Write the microgrid figures as PNGs (dpi 130) into `out_dir`; return their paths.
 
     currents_day, soc, battery_currents (+ battery_currents_zoom for the converter plant),
-    res_currents, bus_voltage and mode_timeline.
+    res_currents, bus_voltage and mode_timeline (+ current_loop when the result records the
+    converter plant's current loop, `mascot.plots.converter.plot_run_current_loop`).
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -561,4 +562,9 @@ def save_microgrid_plots(result: MicrogridResult, out_dir: str | Path) -> list[P
         "bus_voltage.png": lambda: plot_bus_voltage(result),
         "mode_timeline.png": lambda: plot_mode_timeline(result),
     }
+    if result.current_loop() is not None:
+        # imported here: the loop analysis loads python-control, which the other figures skip
+        from mascot.plots.converter import plot_run_current_loop
+
+        builders["current_loop.png"] = lambda: plot_run_current_loop(result)
     return save_figures(builders, out)

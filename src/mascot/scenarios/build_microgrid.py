@@ -9,14 +9,13 @@ from pathlib import Path
 
 import numpy as np
 
-from mascot.controllers.pi import PIGains, check_pi_stability
-from mascot.environment.profiles import (
-    DayProfiles,
-    load_profile_csv,
-    real_day,
-    surplus_day,
-    synthetic_day,
-)
+from mascot.controllers.consensus import DispatchParams
+from mascot.controllers.current_loop import check_pi_stability
+from mascot.controllers.pi import PIGains
+from mascot.environment.profile_csv import load_profile_csv
+from mascot.environment.profiles import DayProfiles
+from mascot.environment.real_day import real_day
+from mascot.environment.synthetic_days import surplus_day, synthetic_day
 from mascot.errors import ConfigError
 from mascot.models.converter import (
     FAST_FILTER,
@@ -29,10 +28,16 @@ from mascot.scenarios.microgrid_schema import MicrogridScenario
 from mascot.simulation.microgrid import (
     CIRCULATION_EPS_A,
     ERROR_HISTOGRAM,
+    Bus,
+    ConverterRecords,
+    ConverterState,
+    CurrentLoop,
+    ProfileKnots,
+    Sensors,
     simulate_converter,
     simulate_ideal,
 )
-from mascot.simulation.microgrid_results import MicrogridResult
+from mascot.simulation.microgrid_results import MicrogridResult, to_record
 
 __all__ = [
     "build_profiles",
@@ -148,13 +153,58 @@ def histogram_percentile(hist: np.ndarray, q: float, maximum: float) -> float:
     return float(min(lo * 10.0 ** ((b - 0.5) / per_decade), maximum))
 
 
-def _sensors(sc: MicrogridScenario, n_currents: int) -> tuple[SensorNoise | None, tuple]:
-    """The seeded sensor draws (None when off) and the quantiser arguments of the loops."""
+def _sensors(
+    sc: MicrogridScenario, n_currents: int, voltage_readings: int
+) -> tuple[SensorNoise | None, Sensors]:
+    """The seeded sensor draws (None when off) and the loops' `Sensors`, with no noise rows
+    yet (`voltage_readings` + `n_currents` columns)."""
+    empty = np.zeros((0, voltage_readings + n_currents))
     if not sc.sensors.enabled:
-        return None, (False, np.zeros(1 + n_currents), 0.0, 1.0, 0.0, 1.0, 1)
+        return None, Sensors(False, empty, np.zeros(1 + n_currents), 0.0, 1.0, 0.0, 1.0, 1)
     params = sc.sensors.params()
     noise = SensorNoise(params, n_currents, sc.seed)
-    return noise, (True, noise.offsets, *params.quantiser())
+    return noise, Sensors(True, empty, noise.offsets, *params.quantiser())
+
+
+def _loop_inputs(
+    sc: MicrogridScenario, prof: DayProfiles, i_limit: float
+) -> tuple[ProfileKnots, DispatchParams, Bus]:
+    """The day, the controller and the bus as the compiled loops take them; every battery's
+    current is bounded by `i_limit` A."""
+    grid = sc.grid
+    profile = ProfileKnots(
+        np.asarray(prof.knots_s, dtype=float),
+        np.ascontiguousarray(np.asarray(prof.demand_knots_a, dtype=float)[:, None]),
+        np.ascontiguousarray(np.asarray(prof.res_knots_a, dtype=float)),
+    )
+    cap = np.asarray(grid.batteries.capacity_ah, dtype=float)
+    ctrl = DispatchParams(
+        capacity_ah=cap,
+        adjacency=sc.adjacency(),
+        g=sc.gain(),
+        rating=np.asarray(grid.sources.max_current_a, dtype=float),
+        dt=sc.simulation.dt_s,
+        equal_tol=sc.consensus.equal_tolerance,
+        mode_tol=grid.mode1_tolerance_a,
+        i_limit=np.full(len(cap), i_limit),
+    )
+    bus = Bus(grid.c_bus_f, grid.v_nom_v, sc.voltage_tau_s() or 0.0)  # 0: no voltage regulation
+    return profile, ctrl, bus
+
+
+def _result(
+    sc: MicrogridScenario, prof: DayProfiles, totals: dict, **trace: object
+) -> MicrogridResult:
+    """The run's result: its trace, its totals, and what its metrics and plots need of the
+    scenario (capacities, nominal voltage, source names, consensus tolerance)."""
+    return MicrogridResult(
+        **trace,
+        capacity_ah=np.asarray(sc.grid.batteries.capacity_ah, dtype=float),
+        v_nom_v=sc.grid.v_nom_v,
+        res_names=tuple(prof.res_names),
+        consensus_tolerance=sc.consensus.consensus_tolerance,
+        **{f"totals_{key}": value for key, value in totals.items()},
+    )
 
 
 def run_microgrid(
@@ -162,112 +212,106 @@ def run_microgrid(
 ) -> MicrogridResult:
     """Simulate the scenario with the plant it names (ideal converters or converter + PI)."""
     prof = _checked_profiles(sc)
-    sim, grid, cons = sc.simulation, sc.grid, sc.consensus
-    knots = np.asarray(prof.knots_s, dtype=float)
-    load_k = np.ascontiguousarray(np.asarray(prof.demand_knots_a, dtype=float)[:, None])
-    res_k = np.ascontiguousarray(np.asarray(prof.res_knots_a, dtype=float))
-    rating = np.asarray(grid.sources.max_current_a, dtype=float)
-    cap = np.asarray(grid.batteries.capacity_ah, dtype=float)
-    soc0 = np.asarray(grid.batteries.soc0, dtype=float)
-    adjacency = sc.adjacency()
+    run = _run_converter if sc.simulation.plant == "converter" else _run_ideal
+    return run(sc, prof, progress)
+
+
+def _run_ideal(
+    sc: MicrogridScenario, prof: DayProfiles, progress: Callable[[float, float], None] | None
+) -> MicrogridResult:
+    """Ideal converters: the whole day in one call of the compiled loop."""
+    sim, grid = sc.simulation, sc.grid
+    profile, ctrl, bus = _loop_inputs(sc, prof, grid.batteries.max_current_a or np.inf)
+    n, m = len(ctrl.capacity_ah), len(ctrl.rating)
     steps = sc.steps()
-    v_tau = sc.voltage_tau_s() or 0.0  # 0: no voltage regulation
-    user_limit = grid.batteries.max_current_a or np.inf
-    if sim.plant == "converter":
-        return _run_converter(sc, prof, knots, load_k, res_k, rating, cap, soc0, adjacency,
-                              steps, v_tau, user_limit, progress)  # fmt: skip
-    i_limit = np.full(len(cap), user_limit)
-    sensor_noise, sensor_args = _sensors(sc, len(rating) + len(cap))
-    noise = (
-        np.zeros((0, 2 + len(rating) + len(cap)))
-        if sensor_noise is None
-        else sensor_noise.block(steps, voltage_readings=2)
-    )
-    sensors_on, offsets, *quant = sensor_args
-    t, soc, v, ib, ir, load, shed, mode, err, residual, avail, estimate = simulate_ideal(
-        knots, load_k, res_k, rating, soc0, cap, adjacency, sc.gain(), sim.dt_s, steps,
-        grid.c_bus_f, grid.v_nom_v, sc.signalling_window_s(), cons.equal_tolerance,
-        grid.mode1_tolerance_a, v_tau, i_limit, sensors_on, noise, offsets, *quant,
-    )  # fmt: skip
+    sensor_noise, sensors = _sensors(sc, m + n, voltage_readings=2)
+    if sensor_noise is not None:
+        sensors = sensors._replace(noise=sensor_noise.block(steps, voltage_readings=2))
+    soc0 = np.asarray(grid.batteries.soc0, dtype=float)
+    tr = simulate_ideal(profile, ctrl, bus, sensors, soc0, steps, sc.signalling_window_s())
     dt = sim.dt_s
-    circ = _circulating_steps(ib)
-    error = np.abs(estimate - load)
+    circ = _circulating_steps(tr.i_batt)
+    error = np.abs(tr.load_estimate - tr.load)
     totals = {
         "duration_s": steps * dt,
         "circulating_events": circ,
         "circulating_events_reference": circ,
-        "max_residual_a": float(np.abs(residual).max()),
-        "max_dev_v": float(np.abs(v - grid.v_nom_v).max()),
-        "shed_ah": float(shed.sum() * dt / 3600),
-        "curtailed_ah": float((avail.sum(axis=1) - ir.sum(axis=1)).sum() * dt / 3600),
-        "charge_ah": ib.sum(axis=0) * dt / 3600,
-        "mode_time_s": np.bincount(mode, minlength=5).astype(float) * dt,
+        "max_residual_a": float(np.abs(tr.residual).max()),
+        "max_dev_v": float(np.abs(tr.v_bus - grid.v_nom_v).max()),
+        "shed_ah": float(tr.shed.sum() * dt / 3600),
+        "curtailed_ah": float((tr.available.sum(axis=1) - tr.i_res.sum(axis=1)).sum() * dt / 3600),
+        "charge_ah": tr.i_batt.sum(axis=0) * dt / 3600,
+        "mode_time_s": np.bincount(tr.mode, minlength=5).astype(float) * dt,
         "load_estimate_error_a": np.array(
             [np.percentile(error, 50), np.percentile(error, 95), error.max()]
         ),
     }
     if progress is not None:
         progress(sim.duration_s, sim.duration_s)
-    return MicrogridResult(
-        time=t[:-1], soc=soc[:-1], v_bus=v[:-1], i_batt=ib, i_ref=ib, i_res=ir, available=avail,
-        load=load, shed=shed, mode=mode, capacity_ah=cap, soc_final=soc[-1], dt_s=dt,
-        plant="ideal", v_nom_v=grid.v_nom_v, res_names=tuple(prof.res_names), totals=totals,
+    return _result(
+        sc, prof, totals, time=tr.time[:-1], soc=tr.soc[:-1], v_bus=tr.v_bus[:-1],
+        i_batt=tr.i_batt, i_ref=tr.i_batt, i_res=tr.i_res, available=tr.available,
+        load=tr.load, shed=tr.shed, mode=tr.mode, soc_final=tr.soc[-1], dt_s=dt, plant="ideal",
     )  # fmt: skip
 
 
-def _run_converter(sc, prof, knots, load_k, res_k, rating, cap, soc0, adjacency, steps, v_tau,
-                   user_limit, progress) -> MicrogridResult:  # fmt: skip
+def _run_converter(
+    sc: MicrogridScenario, prof: DayProfiles, progress: Callable[[float, float], None] | None
+) -> MicrogridResult:
     """Converter plant: the compiled loop in chunks (for the progress bar), records joined."""
-    sim, grid, cons = sc.simulation, sc.grid, sc.consensus
+    sim, grid = sc.simulation, sc.grid
     params, gains, _ = converter_setup(sc)
     a_d, b_d, c_d, d_d = discrete_converter_ss(params, sim.dt_s)
     if np.any(d_d):  # (8.15) is strictly proper; the loop below reads i = C x
         raise ValueError("converter model with a direct feed-through term is not supported")
     reach = dc_gain_a(params) * min(params.duty_zero, 1.0 - params.duty_zero) * _RANGE_MARGIN
-    i_limit = np.full(len(cap), min(reach, user_limit))
-    n, m, nx = len(cap), len(rating), a_d.shape[0]
-    soc, x = soc0.copy(), np.zeros((n, nx))
-    integ = np.full(n, params.duty_zero)  # integrator at d0: the converters start at zero current
-    ref_prev = np.zeros(n)
-    sensor_noise, sensor_args = _sensors(sc, m + n)
-    sensors_on, offsets, *quant = sensor_args
-    src0 = float(res_k[0].sum())
-    if sensors_on:  # the first reading: sources at their initial current, batteries at 0
-        lo, lsb, top = quant[2], quant[3], quant[4]
-        first = np.concatenate([res_k[0], np.zeros(n)]) + offsets[1:]
-        src0 = float(quantise(first, lo, lsb, top).sum())
-    state = (grid.v_nom_v, grid.v_nom_v, src0)
+    profile, ctrl, bus = _loop_inputs(sc, prof, min(reach, grid.batteries.max_current_a or np.inf))
+    loop = CurrentLoop(
+        a_d, b_d, c_d, params.duty_zero, gains.kp, gains.ki, gains.u_min, gains.u_max,
+        sc.converter.sign_interlock, CIRCULATION_EPS_A,
+    )  # fmt: skip
+    n, m, nx = len(ctrl.capacity_ah), len(ctrl.rating), a_d.shape[0]
+    sensor_noise, sensors = _sensors(sc, m + n, voltage_readings=1)
+    src0 = float(profile.res[0].sum())
+    if sensors.on:  # the first reading: sources at their initial current, batteries at 0
+        first = np.concatenate([profile.res[0], np.zeros(n)]) + sensors.offsets[1:]
+        src0 = float(quantise(first, sensors.i_lo, sensors.i_lsb, sensors.top).sum())
+    state = ConverterState(
+        soc=np.asarray(grid.batteries.soc0, dtype=float).copy(),
+        x=np.zeros((n, nx)),
+        integ=np.full(n, params.duty_zero),  # integrator at d0: the converters start at 0 A
+        ref_prev=np.zeros(n),
+        v=grid.v_nom_v,
+        v_seen_prev=grid.v_nom_v,
+        src_seen_prev=src0,
+    )
     hist = np.zeros(ERROR_HISTOGRAM[1] * ERROR_HISTOGRAM[2] + 2, dtype=np.int64)
-    no_noise = np.zeros((0, 1 + m + n))
+    steps = sc.steps()
     chunk = max(1, int(round(_CHUNK_S / sim.dt_s)))
     records, totals = [], []
     for k0 in range(0, steps, chunk):
         k1 = min(k0 + chunk, steps)
-        noise = no_noise if sensor_noise is None else sensor_noise.block(k1 - k0)
+        if sensor_noise is not None:
+            sensors = sensors._replace(noise=sensor_noise.block(k1 - k0))
         rec, state, tot = simulate_converter(
-            knots, load_k, res_k, rating, cap, adjacency, sc.gain(), sim.dt_s, k0, k1,
-            grid.c_bus_f, grid.v_nom_v, cons.equal_tolerance, grid.mode1_tolerance_a, v_tau,
-            i_limit, a_d, b_d, c_d, params.duty_zero, gains.kp, gains.ki, gains.u_min,
-            gains.u_max, sim.record_every, sc.converter.sign_interlock, CIRCULATION_EPS_A,
-            sensors_on, noise, offsets, *quant, hist, soc, x, integ, ref_prev, *state,
-        )  # fmt: skip
+            profile, ctrl, bus, loop, sensors, state, hist, k0, k1, sim.record_every
+        )
         records.append(rec)
         totals.append(tot)
         if progress is not None:
             progress(k1 * sim.dt_s, sim.duration_s)
-    cols = [np.concatenate([r[i] for r in records]) for i in range(10)]
-    r_time, r_soc, r_v, r_ref, r_batt, r_res, r_avail, r_load, r_shed, r_mode = cols
-    error_max = max(t[8] for t in totals)
+    rec = ConverterRecords(*(np.concatenate(column) for column in zip(*records, strict=True)))
+    error_max = max(t.error_max_a for t in totals)
     summed = {
         "duration_s": steps * sim.dt_s,
-        "circulating_events": sum(t[0] for t in totals),
-        "circulating_events_reference": sum(t[1] for t in totals),
-        "max_residual_a": max(t[2] for t in totals),
-        "max_dev_v": max(t[3] for t in totals),
-        "shed_ah": sum(t[4] for t in totals),
-        "curtailed_ah": sum(t[5] for t in totals),
-        "charge_ah": np.sum([t[6] for t in totals], axis=0),
-        "mode_time_s": np.sum([t[7] for t in totals], axis=0),
+        "circulating_events": sum(t.circulating for t in totals),
+        "circulating_events_reference": sum(t.circulating_reference for t in totals),
+        "max_residual_a": max(t.max_residual_a for t in totals),
+        "max_dev_v": max(t.max_dev_v for t in totals),
+        "shed_ah": sum(t.shed_ah for t in totals),
+        "curtailed_ah": sum(t.curtailed_ah for t in totals),
+        "charge_ah": np.sum([t.charge_ah for t in totals], axis=0),
+        "mode_time_s": np.sum([t.mode_time_s for t in totals], axis=0),
         "load_estimate_error_a": np.array(
             [
                 histogram_percentile(hist, 50.0, error_max),
@@ -276,9 +320,10 @@ def _run_converter(sc, prof, knots, load_k, res_k, rating, cap, soc0, adjacency,
             ]
         ),
     }
-    return MicrogridResult(
-        time=r_time, soc=r_soc, v_bus=r_v, i_batt=r_batt, i_ref=r_ref, i_res=r_res,
-        available=r_avail, load=r_load, shed=r_shed, mode=r_mode, capacity_ah=cap,
-        soc_final=soc.copy(), dt_s=sim.dt_s * sim.record_every, plant="converter",
-        v_nom_v=grid.v_nom_v, res_names=tuple(prof.res_names), totals=summed,
+    return _result(
+        sc, prof, summed, time=rec.time, soc=rec.soc, v_bus=rec.v_bus, i_batt=rec.i_batt,
+        i_ref=rec.i_ref, i_res=rec.i_res, available=rec.available, load=rec.load,
+        shed=rec.shed, mode=rec.mode, soc_final=state.soc.copy(),
+        dt_s=sim.dt_s * sim.record_every, plant="converter", converter=to_record(params),
+        pi_gains=to_record(gains),
     )  # fmt: skip

@@ -30,21 +30,40 @@ the estimate made from those readings is what is dispatched, so its error flows 
 bus balance, which is integrated from the true currents. The converters' inner current loops
 (PI and sign interlock) use the converter's own current, modelled exact. Both loops return
 the signalling estimate (before the voltage-regulation term) for `load_estimate_error_a`.
+
+The loops take and return named tuples of arrays and scalars (numba compiles them like plain
+arguments): `ProfileKnots`, `DispatchParams` (`mascot.controllers.consensus`), `Bus`,
+`Sensors`, `CurrentLoop` and `ConverterState` in; `IdealTrace`, `ConverterRecords` and
+`ConverterTotals` out. Build them with float64 arrays and Python floats: numba compiles one
+version per combination of field types.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from mascot.controllers.consensus import dispatch
+from mascot.controllers.consensus import DispatchParams, dispatch
 from mascot.controllers.pi import pi_step_scalar
 from mascot.models.battery import soc_step
 from mascot.models.sensors import sensor_read
 
-__all__ = ["ERROR_HISTOGRAM", "simulate_converter", "simulate_ideal"]
+__all__ = [
+    "ERROR_HISTOGRAM",
+    "Bus",
+    "ConverterRecords",
+    "ConverterState",
+    "ConverterTotals",
+    "CurrentLoop",
+    "IdealTrace",
+    "ProfileKnots",
+    "Sensors",
+    "simulate_converter",
+    "simulate_ideal",
+]
 
 # A battery current below this magnitude counts as zero when looking for circulating
 # currents (one battery charging while another discharges): 1 mA, a current sensor's floor.
@@ -56,6 +75,141 @@ CIRCULATION_EPS_A = 1e-3
 ERROR_HISTOGRAM = (1e-9, 100, 11)
 _HIST_LO, _HIST_PER_DECADE, _HIST_DECADES = ERROR_HISTOGRAM
 _HIST_LAST = _HIST_PER_DECADE * _HIST_DECADES + 1
+
+
+class ProfileKnots(NamedTuple):
+    """The day as knots of piecewise-linear profiles, interpolated inside the loops.
+
+    time_s (K,) s, increasing; load (K, 1) A demanded; res (K, M) A available from each RES
+    unit under MPPT.
+    """
+
+    time_s: np.ndarray
+    load: np.ndarray
+    res: np.ndarray
+
+
+class Bus(NamedTuple):
+    """The common DC bus: capacitance c_bus F, nominal voltage v_nom V, and the time constant
+    v_tau s of the optional voltage regulation (<= 0: off)."""
+
+    c_bus: float
+    v_nom: float
+    v_tau: float
+
+
+class Sensors(NamedTuple):
+    """What the controller reads through (`mascot.models.sensors`).
+
+    on: read through the sensors (False: exact readings, `noise` may be empty); noise: the
+    pre-drawn noise of the loop's readings, one row per step or sample (column layout in each
+    loop's docstring); offsets (1 + M + N,): bus voltage, sources, batteries; the quantiser
+    (`SensorParams.quantiser`): voltage lo V and LSB V, current lo A and LSB A, top code.
+    """
+
+    on: bool
+    noise: np.ndarray
+    offsets: np.ndarray
+    v_lo: float
+    v_lsb: float
+    i_lo: float
+    i_lsb: float
+    top: int
+
+
+class CurrentLoop(NamedTuple):
+    """Each battery's converter (8.15) and its PI current loop (`mascot.controllers.pi`).
+
+    a_d (nx, nx), b_d (nx, 1), c_d (1, nx): the ZOH model `discrete_converter_ss` at the
+    loop's sampling time (input d - duty_zero); kp, ki, u_min, u_max: the PI (`PIGains`);
+    interlock: hold the references while the batteries' currents reverse; interlock_a A: a
+    current below this counts as zero for the interlock.
+    """
+
+    a_d: np.ndarray
+    b_d: np.ndarray
+    c_d: np.ndarray
+    duty_zero: float
+    kp: float
+    ki: float
+    u_min: float
+    u_max: float
+    interlock: bool
+    interlock_a: float
+
+
+class ConverterState(NamedTuple):
+    """State of a converter-level run between two chunks.
+
+    soc (N,), x (N, nx) converter states, integ (N,) PI integrators, ref_prev (N,) A the
+    references of the previous sample (the arrays are updated in place); v V the bus voltage
+    now, v_seen_prev V the controller's reading of it one sample ago, src_seen_prev A its
+    reading of the sum of the source and battery currents of the previous sample.
+    """
+
+    soc: np.ndarray
+    x: np.ndarray
+    integ: np.ndarray
+    ref_prev: np.ndarray
+    v: float
+    v_seen_prev: float
+    src_seen_prev: float
+
+
+class IdealTrace(NamedTuple):
+    """What `simulate_ideal` returns over T steps of dT.
+
+    time (T+1,) s, soc (T+1, N), v_bus (T+1,) V at the step boundaries; per step: i_batt (T, N)
+    A, i_res (T, M) A, load (T,) A, shed (T,) A, mode (T,), i_error (T,) A, residual (T,) A
+    (sources + batteries + shed - load during the step: the bus balance), available (T, M) A,
+    load_estimate (T,) A (the signalling estimate of the step's load).
+    """
+
+    time: np.ndarray
+    soc: np.ndarray
+    v_bus: np.ndarray
+    i_batt: np.ndarray
+    i_res: np.ndarray
+    load: np.ndarray
+    shed: np.ndarray
+    mode: np.ndarray
+    i_error: np.ndarray
+    residual: np.ndarray
+    available: np.ndarray
+    load_estimate: np.ndarray
+
+
+class ConverterRecords(NamedTuple):
+    """The samples `simulate_converter` records (every `record_every`-th): time s, soc,
+    v_bus V, i_ref A, i_batt A, i_res A, available A, load A, shed A, mode."""
+
+    time: np.ndarray
+    soc: np.ndarray
+    v_bus: np.ndarray
+    i_ref: np.ndarray
+    i_batt: np.ndarray
+    i_res: np.ndarray
+    available: np.ndarray
+    load: np.ndarray
+    shed: np.ndarray
+    mode: np.ndarray
+
+
+class ConverterTotals(NamedTuple):
+    """Totals of `simulate_converter` over every sample of a chunk: circulating-current
+    samples (actual currents, references), max |bus residual| A, max |V - V_nom| V, shed Ah,
+    curtailed Ah, charge (N,) Ah per battery, time (5,) s in each mode (index = mode), max
+    |load estimate - load| A."""
+
+    circulating: int
+    circulating_reference: int
+    max_residual_a: float
+    max_dev_v: float
+    shed_ah: float
+    curtailed_ah: float
+    charge_ah: np.ndarray
+    mode_time_s: np.ndarray
+    error_max_a: float
 
 
 @njit(cache=True)
@@ -81,24 +235,27 @@ def _circulating(i_batt: np.ndarray) -> bool:
 
 @njit(cache=True)
 def simulate_ideal(
-    knots_s, load_knots, res_knots, rating, soc0, capacity_ah, adjacency, g,
-    dt, steps, c_bus, v_nom, window, equal_tol, mode_tol, v_tau, i_limit,
-    sensors_on, noise, offsets, v_lo, v_lsb, i_lo, i_lsb, top,
-):  # fmt: skip
-    """Day loop with ideal converters. Knots: load (K, 1) A, RES available (K, M) A.
+    profile: ProfileKnots,
+    ctrl: DispatchParams,
+    bus: Bus,
+    sensors: Sensors,
+    soc0: np.ndarray,
+    steps: int,
+    window: float,
+) -> IdealTrace:
+    """Day loop with ideal converters: `steps` steps of dT = `ctrl.dt` s from the SoCs `soc0`
+    (N,), each opened by a signalling window of `window` s.
 
-    Returns time (T+1,), soc (T+1, N), v_bus (T+1,), i_batt (T, N), i_res (T, M),
-    load (T,), shed (T,), mode (T,), i_error (T,), residual (T,) (sources + batteries +
-    shed - load during the step, A: the bus balance), available (T, M), load_estimate (T,)
-    (the signalling estimate of the step's load, A). v_tau <= 0 disables voltage regulation.
-
-    Sensors (`sensors_on`): each step reads the bus at its start and at the end of the
+    Sensors (`sensors.on`): each step reads the bus at its start and at the end of the
     window (noise columns 0, 1) and every source and battery current during the window
-    (columns 2.., sources then batteries); `noise` (T, 2 + M + N) and `offsets` (1 + M + N)
-    as drawn by `mascot.models.sensors.SensorNoise`, quantiser (v_lo, v_lsb, i_lo, i_lsb,
-    top). Without sensors `noise` may be empty and the readings are the true values.
+    (columns 2.., sources then batteries); `sensors.noise` (T, 2 + M + N) as drawn by
+    `mascot.models.sensors.SensorNoise`. Without sensors the readings are the true values.
     """
-    n, m = soc0.shape[0], rating.shape[0]
+    knots_s, load_knots, res_knots = profile
+    dt, capacity_ah = ctrl.dt, ctrl.capacity_ah
+    c_bus, v_nom, v_tau = bus
+    _, noise, offsets, v_lo, v_lsb, i_lo, i_lsb, top = sensors
+    n, m = soc0.shape[0], ctrl.rating.shape[0]
     time = np.arange(steps + 1) * dt
     soc = np.zeros((steps + 1, n))
     v_bus = np.zeros(steps + 1)
@@ -125,7 +282,7 @@ def simulate_ideal(
         # Signalling window: previous currents, new load.
         i_old = batt_prev.sum() + res_prev.sum()
         v_win = v_bus[k] + window * (i_old - d) / c_bus
-        if sensors_on:
+        if sensors.on:
             v_start = sensor_read(v_bus[k], offsets[0] + noise[k, 0], v_lo, v_lsb, top)
             v_seen = sensor_read(v_win, offsets[0] + noise[k, 1], v_lo, v_lsb, top)
             i_seen = 0.0
@@ -142,19 +299,7 @@ def simulate_ideal(
         load_estimate[k] = d_est
         if v_tau > 0.0:
             d_est += c_bus * (v_nom - v_seen) / v_tau
-        ib, ir, sh, md, err = dispatch(
-            soc[k],
-            capacity_ah,
-            adjacency,
-            g,
-            d_est,
-            avail,
-            rating,
-            dt,
-            equal_tol,
-            mode_tol,
-            i_limit,
-        )
+        ib, ir, sh, md, err = dispatch(soc[k], d_est, avail, ctrl)
         served = d - sh
         net = ir.sum() + ib.sum() - served
         v_bus[k + 1] = v_win + (dt - window) * net / c_bus
@@ -162,7 +307,7 @@ def simulate_ideal(
         i_batt[k], i_res[k], load[k], shed[k] = ib, ir, d, sh
         mode[k], i_error[k], residual[k], available[k] = md, err, net, avail
         batt_prev, res_prev = ib, ir
-    return (
+    return IdealTrace(
         time, soc, v_bus, i_batt, i_res, load, shed, mode, i_error, residual, available,
         load_estimate,
     )  # fmt: skip
@@ -182,34 +327,42 @@ _pi_step = njit(cache=True)(pi_step_scalar)
 
 @njit(cache=True)
 def simulate_converter(
-    knots_s, load_knots, res_knots, rating, capacity_ah, adjacency, g,
-    ts, k_start, k_stop, c_bus, v_nom, equal_tol, mode_tol, v_tau, i_limit,
-    a_d, b_d, c_d, duty_zero, kp, ki, u_min, u_max, record_every, interlock, interlock_a,
-    sensors_on, noise, offsets, v_lo, v_lsb, i_lo, i_lsb, top, error_hist,
-    soc, x, integ, ref_prev, v, v_seen_prev, src_seen_prev,
-):  # fmt: skip
-    """Converter-level loop at Ts over samples k_start..k_stop-1 (chunks of one run chain).
+    profile: ProfileKnots,
+    ctrl: DispatchParams,
+    bus: Bus,
+    loop: CurrentLoop,
+    sensors: Sensors,
+    state: ConverterState,
+    error_hist: np.ndarray,
+    k_start: int,
+    k_stop: int,
+    record_every: int,
+) -> tuple[ConverterRecords, ConverterState, ConverterTotals]:
+    """Converter-level loop at Ts = `ctrl.dt` over samples k_start..k_stop-1 (chunks of one
+    run chain).
 
     Per battery x(k+1) = A x + B (d - d0), i = C x, with d from the PI step of
     `mascot.controllers.pi` (saturated, conditional integration) on the current error, every
-    sample. State in and out: soc (N,), x (N, nx), integ (N,) and ref_prev (N,), the
-    references applied at the previous sample (all modified in place), and (v, v_seen_prev,
-    src_seen_prev): the bus voltage now, the controller's reading of it one sample ago, and its
-    reading of the sum of the source and battery currents of the previous sample.
+    sample. The arrays of `state` are modified in place; the returned state holds them and the
+    new scalars.
 
-    Sensors (`sensors_on`): each sample reads the bus (noise column 0) and, after the
+    Sensors (`sensors.on`): each sample reads the bus (noise column 0) and, after the
     dispatch, every source and battery current (columns 1.., sources then batteries) for the
-    next sample's estimate; `noise` (k_stop - k_start, 1 + M + N) and `offsets` (1 + M + N)
-    from `mascot.models.sensors.SensorNoise`. |estimate - load| of every sample is counted
-    in `error_hist` (`ERROR_HISTOGRAM` layout, modified in place).
+    next sample's estimate; `sensors.noise` (k_stop - k_start, 1 + M + N) from
+    `mascot.models.sensors.SensorNoise`. |estimate - load| of every sample is counted in
+    `error_hist` (`ERROR_HISTOGRAM` layout, modified in place).
 
-    Returns the samples recorded every `record_every` (time, soc, v_bus, i_ref, i_batt, i_res,
-    available, load, shed, mode), the state (v, v_seen_prev, src_seen_prev), and totals over
-    every sample: circulating events (actual currents), circulating events (references), max
-    |bus residual| A, max |V - V_nom| V, shed Ah, curtailed Ah, charge Ah per battery, mode
-    time s, max |load estimate - load| A.
+    Returns the samples recorded every `record_every`, the state, and the totals over every
+    sample of the chunk.
     """
-    n, m, nx = soc.shape[0], rating.shape[0], a_d.shape[0]
+    knots_s, load_knots, res_knots = profile
+    ts, capacity_ah = ctrl.dt, ctrl.capacity_ah
+    c_bus, v_nom, v_tau = bus
+    a_d, b_d, c_d, duty_zero = loop.a_d, loop.b_d, loop.c_d, loop.duty_zero
+    kp, ki, u_min, u_max = loop.kp, loop.ki, loop.u_min, loop.u_max
+    _, noise, offsets, v_lo, v_lsb, i_lo, i_lsb, top = sensors
+    soc, x, integ, ref_prev, v, v_seen_prev, src_seen_prev = state
+    n, m, nx = soc.shape[0], ctrl.rating.shape[0], a_d.shape[0]
     first = (k_start + record_every - 1) // record_every
     last = (k_stop + record_every - 1) // record_every
     rec = last - first
@@ -242,7 +395,7 @@ def simulate_converter(
                 acc += c_d[0, j] * x[i, j]
             current[i] = acc
         row = k - k_start
-        v_seen = sensor_read(v, offsets[0] + noise[row, 0], v_lo, v_lsb, top) if sensors_on else v
+        v_seen = sensor_read(v, offsets[0] + noise[row, 0], v_lo, v_lsb, top) if sensors.on else v
         # DC-bus signalling over the previous sample (at k = 0 the bus has not moved yet).
         d_est = src_seen_prev - c_bus * (v_seen - v_seen_prev) / ts if k > 0 else src_seen_prev
         error = abs(d_est - d)
@@ -250,10 +403,8 @@ def simulate_converter(
         error_hist[_histogram_bin(error)] += 1
         if v_tau > 0.0:
             d_est += c_bus * (v_nom - v_seen) / v_tau
-        i_ref, ir, sh, md, err = dispatch(
-            soc, capacity_ah, adjacency, g, d_est, avail, rating, ts, equal_tol, mode_tol, i_limit
-        )
-        if interlock:
+        i_ref, ir, sh, md, err = dispatch(soc, d_est, avail, ctrl)
+        if loop.interlock:
             # No battery starts to flow one way while another still flows the other way (the
             # converters need a few samples to reverse): when the commanded direction changes
             # (no battery was given a reference the new way at the previous sample), hold the
@@ -272,7 +423,7 @@ def simulate_converter(
             for i in range(n):
                 if started:
                     break
-                if current[i] * err < 0.0 and abs(current[i]) > interlock_a:
+                if current[i] * err < 0.0 and abs(current[i]) > loop.interlock_a:
                     i_ref[:] = 0.0
                     break
                 if i_ref[i] != 0.0:
@@ -284,7 +435,7 @@ def simulate_converter(
                     for b in range(nx):
                         acc += a_d[a, b] * x[i, b]
                     ahead += c_d[0, a] * acc
-                if ahead * err < 0.0 and abs(ahead) > interlock_a:
+                if ahead * err < 0.0 and abs(ahead) > loop.interlock_a:
                     i_ref[:] = 0.0
                     break
         for i in range(n):  # PI current loops, then the converter states
@@ -306,7 +457,7 @@ def simulate_converter(
         v_seen_prev = v_seen
         v = v + ts * net / c_bus
         soc[:] = soc_step(soc, current, ts, capacity_ah)
-        if sensors_on:
+        if sensors.on:
             src_seen_prev = 0.0
             for j in range(m):
                 e = offsets[1 + j] + noise[row, 1 + j]
@@ -324,9 +475,11 @@ def simulate_converter(
         curtailed_ah += (avail.sum() - ir.sum()) * ts / 3600.0
         charge_ah += current * ts / 3600.0
         mode_time[md] += ts
-    records = (r_time, r_soc, r_v, r_ref, r_batt, r_res, r_avail, r_load, r_shed, r_mode)
-    totals = (
+    records = ConverterRecords(
+        r_time, r_soc, r_v, r_ref, r_batt, r_res, r_avail, r_load, r_shed, r_mode
+    )
+    totals = ConverterTotals(
         circ, circ_ref, max_residual, max_dev, shed_ah, curtailed_ah, charge_ah, mode_time,
         error_max,
     )  # fmt: skip
-    return records, (v, v_seen_prev, src_seen_prev), totals
+    return records, ConverterState(soc, x, integ, ref_prev, v, v_seen_prev, src_seen_prev), totals

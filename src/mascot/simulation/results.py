@@ -7,18 +7,22 @@ Agent 0 is the leader.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+from dataclasses import MISSING, asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
 
 __all__ = ["NpzTrace", "SwarmResult", "SwarmTrace"]
 
-_SCALARS = {"float": float, "bool": bool, "int": int}
+_SCALARS = {"float": float, "bool": bool, "int": int, "str": str}
 
 
 class NpzTrace:
-    """Save/read a frozen dataclass of arrays and scalars as an uncompressed `.npz` (no pickles)."""
+    """Save/read a frozen dataclass of arrays and scalars as an uncompressed `.npz` (no pickles).
+
+    A field missing from the file (a trace written before the field existed) takes its
+    default; without one the read fails with the field's name.
+    """
 
     def save(self, path: str | Path) -> None:
         np.savez(Path(path), **{k: np.asarray(v) for k, v in asdict(self).items()})
@@ -28,6 +32,10 @@ class NpzTrace:
         with np.load(Path(path), allow_pickle=False) as data:
             values = {}
             for f in fields(cls):
+                if f.name not in data.files:
+                    if f.default is MISSING and f.default_factory is MISSING:
+                        raise ValueError(f"{path}: the trace has no {f.name!r}")
+                    continue
                 cast = _SCALARS.get(f.type if isinstance(f.type, str) else f.type.__name__)
                 values[f.name] = cast(data[f.name]) if cast else data[f.name]
         return cls(**values)
