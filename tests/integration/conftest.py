@@ -75,7 +75,7 @@ def run_study() -> Callable[..., tuple[dict, dict[str, dict]]]:
 
     def run(name: str, out: Path, *, quick: bool) -> tuple[dict, dict[str, dict]]:
         reproduce_study(name, load_study(name).runs(quick=quick), out, jobs=2)
-        runs = {p.stem: json.loads(p.read_text()) for p in (out / "runs").glob("*.json")}
+        runs = {p.parent.name: json.loads(p.read_text()) for p in out.glob("runs/*/metrics.json")}
         return json.loads((out / "summary.json").read_text()), runs
 
     return run

@@ -37,6 +37,22 @@ MISSING_RUN = (
 )
 
 
+def sweep_file(
+    head: str = "", vary: str = "sensors.bits = [10, 12]", tables: str = "", *, top: str = ""
+) -> str:
+    """A sweep of Example 1; `top` replaces its base and seeds, `head` adds keys before its
+    tables."""
+    top = top or 'base = "ch8_example1_day"\nseeds = 2'
+    return f'kind = "sweep"\nname = "s"\n{top}\n{head}\n{tables}\n[vary]\n{vary}\n'
+
+
+SWEEP_CMDS = ("sweep", "validate")
+# Both commands plan a sweep with the same call (apps.sweep.load_sweep): the cases of a point's
+# scenario run through both, the rest through validate only (each call costs seconds).
+SWEEP_FILE = ("validate",)
+UNREACHABLE = "--engine dask --address tcp://127.0.0.1:1"
+
+
 @dataclass(frozen=True)
 class Case:
     commands: tuple[str, ...]  # "run", "validate", "compare", or a raw command line
@@ -422,6 +438,55 @@ CASES = {
     "cmp-out-user-folder": Case(
         ("compare",), CMP, args=("--out", "mine"), words=("did not write",)
     ),  # fmt: skip
+    # ---- sweeps (every run's scenario is checked before the first run) and engines
+    "sweep-not-a-sweep": Case(("sweep",), CH4, words=("not a sweep file",)),
+    "sweep-to-run": Case(("run",), ("s.toml", sweep_file()), words=("mascot sweep",)),
+    "sweep-unknown-key": Case(SWEEP_CMDS, ("s.toml", sweep_file("sedes = 3")), words=("sedes",)),
+    "sweep-missing-base": Case(
+        SWEEP_FILE, ("s.toml", sweep_file(top='base = "nope"')), words=("base",)
+    ),  # fmt: skip
+    "sweep-vary-unknown-key": Case(
+        SWEEP_FILE,
+        ("s.toml", sweep_file(vary="grid.c_bus_ff = [0.02]")),
+        words=("grid.c_bus_ff", "unknown key", "p0_run0"),
+    ),  # fmt: skip
+    "sweep-vary-out-of-range": Case(
+        SWEEP_CMDS,
+        ("s.toml", sweep_file(vary="sensors.bits = [12, 40]")),
+        words=("sensors.bits", "40", "p1_run0"),
+    ),  # fmt: skip
+    "sweep-vary-not-a-list": Case(
+        SWEEP_FILE, ("s.toml", sweep_file(vary="sensors.bits = 12")), words=("vary.sensors.bits",)
+    ),  # fmt: skip
+    "sweep-vary-seed": Case(
+        SWEEP_FILE, ("s.toml", sweep_file(vary="seed = [1, 2]")), words=("vary.seed", "seeds")
+    ),  # fmt: skip
+    "sweep-set-and-vary": Case(
+        SWEEP_FILE,
+        ("s.toml", sweep_file(tables="[set]\nsensors.bits = 12\n")),
+        words=("set.sensors.bits", "[vary]"),
+    ),  # fmt: skip
+    "sweep-cli-set-varied": Case(
+        SWEEP_CMDS, "ch8_sensor_sweep", ("sensors.bits=12",), words=("--set sensors.bits",)
+    ),  # fmt: skip
+    "sweep-out-user-folder": Case(
+        ("sweep",), "ch8_sensor_sweep", args=("--out", "mine"), words=("did not write",)
+    ),  # fmt: skip
+    "sweep-unknown-engine": Case(
+        ("sweep ch8_sensor_sweep --engine spark --out s",), words=("--engine", "spark")
+    ),  # fmt: skip
+    "sweep-jobs-zero": Case(("sweep ch8_sensor_sweep --jobs 0 --out s",), words=("--jobs",)),
+    "sweep-unreachable": Case((f"sweep ch8_sensor_sweep {UNREACHABLE} --out s",), words=("dask",)),
+    "sweep-dask-no-address": Case(
+        ("sweep ch8_sensor_sweep --engine dask --out s",), words=("--address",)
+    ),  # fmt: skip
+    "sweep-address-local": Case(
+        ("sweep ch8_sensor_sweep --address tcp://127.0.0.1:1 --out s",), words=("--address",)
+    ),  # fmt: skip
+    "reproduce-unknown-engine": Case(
+        ("reproduce ch8 --engine spark --out rep",), words=("--engine",)
+    ),
+    "reproduce-unreachable": Case((f"reproduce ch8 {UNREACHABLE} --out rep",), words=("dask",)),
     # ---- other commands and usage errors
     "reproduce-unknown": Case(("reproduce ch99",), words=("study", "ch99", "ch4")),
     "reproduce-out-file": Case(("reproduce ch8 --out f.txt",), words=("--out", "is a file")),
@@ -466,7 +531,7 @@ def _argv(command: str, scenario: str | None, case: Case) -> list[str]:
     sets = [a for item in case.sets for a in ("--set", item)]
     if command == "validate":
         return ["validate", scenario, *sets]
-    if command in ("run", "compare"):
+    if command in ("run", "compare", "sweep"):
         out = [] if "--out" in case.args else ["--out", "out"]
         return [command, scenario, *out, "--quiet", *sets, *case.args]
     raise AssertionError(f"unknown command {command!r}")
@@ -485,7 +550,7 @@ PARAMS = [
 
 def test_the_corpus_is_large_and_covers_every_command_and_kind():
     commands = {c.split()[0] for case in CASES.values() for c in case.commands}
-    assert {"run", "validate", "compare", "reproduce", "list", "bench"} <= commands
+    assert {"run", "validate", "compare", "reproduce", "sweep", "list", "bench"} <= commands
     kinds = {case.target for case in CASES.values()}
     assert {CH4, CH7, CH8, CMP} <= kinds
     assert len(CASES) >= 60

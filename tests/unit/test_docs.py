@@ -7,9 +7,11 @@ import pytest
 from pydantic import BaseModel
 
 from mascot.apps.compare import is_comparison, load_comparison
+from mascot.apps.sweep import is_sweep, load_sweep
 from mascot.scenarios.comparison_schema import ComparedRun, ComparisonFile
 from mascot.scenarios.loading import load_scenario
 from mascot.scenarios.registry import SCENARIO_MODELS, named_scenarios
+from mascot.scenarios.sweep_schema import SweepFile
 
 DOC = (Path(__file__).resolve().parents[2] / "docs" / "scenarios.md").read_text()
 
@@ -25,7 +27,9 @@ def _keys(model: type[BaseModel], prefix: str = ""):
             yield f"{prefix}{name}"
 
 
-@pytest.mark.parametrize("model", [*SCENARIO_MODELS.values(), ComparisonFile, ComparedRun])
+@pytest.mark.parametrize(
+    "model", [*SCENARIO_MODELS.values(), ComparisonFile, ComparedRun, SweepFile]
+)
 def test_every_key_is_documented(model):
     missing = sorted({k for k in _keys(model) if f"`{k}`" not in DOC})
     assert not missing
@@ -33,7 +37,12 @@ def test_every_key_is_documented(model):
 
 @pytest.mark.parametrize("path", list(named_scenarios().values()), ids=lambda p: p.stem)
 def test_shipped_scenarios_load(path):
-    sc = load_comparison(path).spec if is_comparison(path) else load_scenario(path)
+    if is_comparison(path):
+        sc = load_comparison(path).spec
+    elif is_sweep(path):
+        sc = load_sweep(path).spec
+    else:
+        sc = load_scenario(path)
     assert sc.name == path.stem
 
 

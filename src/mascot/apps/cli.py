@@ -1,7 +1,8 @@
 """The `mascot` command line: a thin shell over library calls.
 
 Every subcommand returns an exit code: 0 on success, 2 on bad input (one line on stderr, no
-traceback, nothing written), 1 when a check it runs fails, 130 / 143 when interrupted by
+traceback, nothing written), 1 when a check it runs fails or runs of a study or sweep failed
+(the others are written and the failures listed), 130 / 143 when interrupted by
 SIGINT / SIGTERM (one line, `interrupted`, and no staging folder left behind).
 """
 
@@ -16,7 +17,7 @@ import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.console import Console
@@ -26,6 +27,11 @@ from rich.table import Table
 
 from mascot.apps.studies import STUDIES
 from mascot.errors import ConfigError
+from mascot.studies.aggregate import flatten
+
+if TYPE_CHECKING:
+    from mascot.apps.sweep import Sweep, SweepResult
+    from mascot.studies.engine import Tally
 
 app = typer.Typer(
     add_completion=False,
@@ -53,6 +59,21 @@ OverwriteOption = Annotated[
         help="Replace the output folder even if it holds files mascot did not write "
         "(never the current directory, its parents, the home directory or /).",
     ),
+]
+JobsOption = Annotated[
+    int, typer.Option("--jobs", "-j", min=1, help="Parallel processes (--engine local).")
+]
+EngineOption = Annotated[
+    str,
+    typer.Option(
+        "--engine",
+        help="Where the runs execute: local (processes of this machine) or dask (a Dask "
+        "cluster at --address; needs mascot[dask]).",
+    ),
+]
+AddressOption = Annotated[
+    str | None,
+    typer.Option("--address", help="The Dask scheduler, tcp://HOST:PORT (--engine dask)."),
 ]
 ScenarioArgument = Annotated[
     str, typer.Argument(help="Scenario TOML file, or the name of a shipped one (`mascot list`).")
@@ -110,10 +131,37 @@ def progress_bar(description: str, total: float, *, quiet: bool) -> Iterator:
     with Progress(*columns, console=console, transient=True) as bar:
         task = bar.add_task(escape(description), total=total, info="")
 
-        def update(done: float, total_: float) -> None:
-            bar.update(task, completed=done, total=total_, info=f"{done:.0f}/{total_:.0f}")
+        def update(done: float, total_: float, info: str | None = None) -> None:
+            text = f"{done:.0f}/{total_:.0f}" if info is None else info
+            bar.update(task, completed=done, total=total_, info=text)
 
         yield update
+
+
+def _clock(seconds: float) -> str:
+    minutes, s = divmod(round(seconds), 60)
+    return f"{minutes // 60}:{minutes % 60:02d}:{s:02d}"
+
+
+def tally_text(t: Tally) -> str:
+    """A study's progress in words: runs done, failed, reused, rate and ETA."""
+    parts = [f"{t.done}/{t.total} runs"]
+    if t.failed:
+        parts.append(f"{t.failed} failed")
+    if t.reused:
+        parts.append(f"{t.reused} reused")
+    if (rate := t.rate_per_s) is not None:
+        parts.append(f"{rate:.2g} runs/s" if rate >= 1 else f"{60 * rate:.2g} runs/min")
+    if (eta := t.eta_s) is not None:
+        parts.append(f"ETA {_clock(eta)}")
+    return ", ".join(parts)
+
+
+@contextmanager
+def study_progress(description: str, total: int, *, quiet: bool) -> Iterator:
+    """Yield a callback `update(tally)` for the study engine (None if quiet)."""
+    with progress_bar(description, total, quiet=quiet) as update:
+        yield None if update is None else (lambda t: update(t.done, t.total, escape(tally_text(t))))
 
 
 # ------------------------------------------------------------------------- the summary
@@ -165,17 +213,9 @@ def shown(value: object) -> str:
     return str(value)
 
 
-def _flatten(metrics: dict, prefix: str = "") -> Iterator[tuple[str, object]]:
-    for key, value in metrics.items():
-        if isinstance(value, dict):
-            yield from _flatten(value, f"{prefix}{key}.")
-        else:
-            yield f"{prefix}{key}", value
-
-
 def summary_table(metrics: dict) -> Table:
     """metrics.json as a table: full key names (never cut), units, readable numbers."""
-    rows = list(_flatten(metrics))
+    rows = list(flatten(metrics))
     table = Table(show_header=True, header_style="bold")
     table.add_column("metric", no_wrap=True, min_width=max(len(k) for k, _ in rows))
     table.add_column("value", justify="right", overflow="fold")
@@ -244,13 +284,14 @@ def run(
 @app.command()
 def validate(
     scenario: Annotated[
-        str, typer.Argument(help="Scenario or comparison file, or a shipped name.")
+        str, typer.Argument(help="Scenario, comparison or sweep file, or a shipped name.")
     ],
     overrides: SetOption = None,
 ) -> None:
-    """Check a scenario or comparison file (and overrides) without running it."""
+    """Check a scenario, comparison or sweep file (and overrides) without running it."""
     from mascot.apps.compare import is_comparison, load_comparison
     from mascot.apps.pipeline import runner_for
+    from mascot.apps.sweep import is_sweep, load_sweep
     from mascot.scenarios.loading import load_scenario
 
     try:
@@ -259,6 +300,13 @@ def validate(
             spec = load_comparison(path, overrides)
             scenarios = [sc for _, sc in spec.scenarios]
             what = spec.spec.description
+        elif is_sweep(path):
+            sweep = load_sweep(path, overrides)  # every run's scenario, checked
+            scenarios = []
+            what = (
+                f"{sweep.spec.description or 'sweep'}; {len(sweep.points)} points x "
+                f"{len(sweep.seeds)} seeds = {len(sweep.plan)} runs"
+            )
         else:
             scenarios = [load_scenario(path, overrides)]
             what = scenarios[0].description or scenarios[0].kind
@@ -294,7 +342,9 @@ def reproduce(
         typer.Option("--out", help="Output folder (default: out/reproduce_STUDY)."),
     ] = None,
     quick: Annotated[bool, typer.Option("--quick", help="Fewer seeds (see each study).")] = False,
-    jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, help="Parallel processes.")] = 2,
+    jobs: JobsOption = 2,
+    engine: EngineOption = "local",
+    address: AddressOption = None,
     fresh: Annotated[
         bool, typer.Option("--fresh", help="Rerun every run (stored runs are otherwise reused).")
     ] = False,
@@ -312,8 +362,9 @@ def reproduce(
     """Reproduce a thesis study's tables and figures beside the thesis' numbers (report.md).
 
     A run whose metrics are stored for the same resolved scenario is reused (an interrupted
-    study resumes); after changing the code, use --fresh."""
-    from mascot.apps.reproduce import reproduce_study
+    study resumes); after changing the code, use --fresh. A failed run does not stop the
+    others; the report then lists the failures (exit 1) and a rerun retries only them."""
+    from mascot.apps.reproduce import StudyIncomplete, reproduce_study
     from mascot.apps.studies import load_study
 
     if study not in STUDIES:
@@ -322,7 +373,7 @@ def reproduce(
     try:
         plan = load_study(study)
         runs = plan.runs(quick=quick)
-        with progress_bar(f"reproduce {study}", len(runs), quiet=quiet) as update:
+        with study_progress(f"reproduce {study}", len(runs), quiet=quiet) as update:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
                 report = reproduce_study(
@@ -334,13 +385,107 @@ def reproduce(
                     docs=docs,
                     overwrite=overwrite,
                     progress=update,
+                    engine=engine,
+                    address=address,
                 )
     except ConfigError as err:
         raise _fail(str(err)) from None
+    except StudyIncomplete as err:
+        _warn(caught)
+        if not quiet:
+            typer.echo(err.report.read_text())
+        console.print(f"[bold red]error:[/] {escape(str(err))}", highlight=False, soft_wrap=True)
+        raise typer.Exit(code=1) from None
     _warn(caught)
     if not quiet:
         typer.echo(report.read_text())
     out.print(f"report in {escape(str(report))}", highlight=False, soft_wrap=True)
+
+
+def sweep_table(sweep: Sweep, result: SweepResult) -> Table:
+    """Mean and std of every metric at every point, one row each (grouped by metric), so
+    the table stays narrow however many metrics and points there are."""
+    keys = sweep.keys
+    title = f"{sweep.spec.name}: {len(sweep.seeds)} runs per point"
+    table = Table(title=escape(title), show_header=True, header_style="bold")
+    table.add_column("metric", no_wrap=True)
+    for key in keys or ["point"]:
+        table.add_column(escape(key), justify="right", no_wrap=True, min_width=len(key))
+    for name in ("mean", "std", "n"):
+        table.add_column(name, justify="right", no_wrap=True)
+    table.add_column("unit")
+    metrics = list(result.rows[0].stats) if result.rows else []
+    for key in metrics:
+        for k, row in enumerate(result.rows):
+            s = row.stats[key]
+            values = [shown(row.values[v]) for v in keys] or ["base"]
+            table.add_row(
+                escape(key) if k == 0 else "",
+                *(escape(v) for v in values),
+                shown(s.mean),
+                shown(s.std),
+                f"{s.n}/{len(row.labels)}",
+                unit_of(key),
+                end_section=k == len(result.rows) - 1,
+            )
+    return table
+
+
+@app.command()
+def sweep(
+    file: Annotated[str, typer.Argument(help="Sweep file (kind = sweep), or a shipped name.")],
+    out_dir: Annotated[
+        Path | None,
+        typer.Option("--out", help="Output folder (default: out/NAME, NAME the file's)."),
+    ] = None,
+    overrides: SetOption = None,
+    jobs: JobsOption = 2,
+    engine: EngineOption = "local",
+    address: AddressOption = None,
+    resume: Annotated[
+        bool,
+        typer.Option("--resume", help="Skip runs stored in --out for the same resolved scenario."),
+    ] = False,
+    overwrite: OverwriteOption = False,
+    quiet: QuietOption = False,
+) -> None:
+    """Run a base scenario over the product of the varied keys, several seeds per point;
+    write runs/LABEL/metrics.json, summary.json and summary.csv (mean, std per point).
+
+    A failed run does not stop the others: it is listed (exit 1) and --resume retries it."""
+    from mascot.apps.sweep import load_sweep, point_name, run_sweep
+    from mascot.studies.engine import check_study_folder
+    from mascot.studies.executors import open_executor
+
+    try:
+        with open_executor(engine, jobs=jobs, address=address) as executor:
+            path = _scenario_path(file)
+            plan = load_sweep(path, overrides)
+            target = out_dir or Path("out") / path.stem
+            check_study_folder(target, "sweep", plan.plan, overwrite=overwrite)
+            with study_progress(plan.spec.name, len(plan.plan), quiet=quiet) as update:
+                with warnings.catch_warnings(record=True) as caught:
+                    warnings.simplefilter("always")
+                    result = run_sweep(plan, target, executor=executor, resume=resume,
+                                       overwrite=overwrite, progress=update)  # fmt: skip
+    except ConfigError as err:
+        raise _fail(str(err)) from None
+    _warn(caught)
+    if result.missing_metrics:
+        missing = ", ".join(result.missing_metrics)
+        console.print(f"[yellow]warning:[/] metrics: no finished run has {escape(missing)}",
+                      highlight=False, soft_wrap=True)  # fmt: skip
+    if not quiet and any(row.stats for row in result.rows):
+        out.print(sweep_table(plan, result))
+    points = {label: row.values for row in result.rows for label in row.labels}
+    for label, error in result.failures.items():
+        console.print(f"[bold red]failed:[/] {label} ({escape(point_name(points[label]))}): "
+                      f"{escape(error)}", highlight=False, soft_wrap=True)  # fmt: skip
+    out.print(f"results in {escape(str(target))}", highlight=False, soft_wrap=True)
+    if result.failures:
+        console.print(f"[bold red]error:[/] {len(result.failures)} of {len(plan.plan)} runs "
+                      "failed; --resume reruns only them", highlight=False)  # fmt: skip
+        raise typer.Exit(code=1)
 
 
 @app.command()

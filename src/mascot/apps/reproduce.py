@@ -2,9 +2,16 @@
 
 A study (`Reproduction`) is a plan (a list of runs, each a shipped scenario plus overrides), a
 summary of the runs' metrics (a JSON-able dict, with any figures drawn into the output folder)
-and markdown blocks rendered from that summary alone. Runs are independent, so they go to a
-process pool; each writes its own metrics file, and a run whose metrics already exist for the
-same resolved scenario is not run again (an interrupted study resumes where it stopped).
+and markdown blocks rendered from that summary alone. The runs go through the study engine
+(`mascot.studies`): local processes or a Dask cluster, one record per run in runs/<label>/,
+and a run whose metrics already exist for the same resolved scenario is not run again (an
+interrupted study resumes where it stopped).
+
+A run that fails is recorded (runs/<label>/error.json) and the other runs go on. A study
+with a failed run is not summarised: its tables compare every case with the thesis, and a
+table with a hole would read as a result. Its report.md and summary.json list the failures
+instead, the docs are left as they were, and `StudyIncomplete` is raised; running the study
+again reruns only the failed runs.
 
 With `docs`, the summary is also written to `docs/studies/<study>.json` and every block marked
 `<!-- reproduce:<study>:<block> -->` ... `<!-- /reproduce:<study>:<block> -->` in `docs/*.md`
@@ -15,25 +22,25 @@ and the README is replaced by its rendering, so the published tables are the stu
 from __future__ import annotations
 
 import json
-import multiprocessing
 import os
 import re
 import shutil
-import tempfile
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from mascot.apps.folders import check_output_folder, is_mascot_folder, write_marker
 from mascot.errors import ConfigError
 from mascot.scenarios.registry import EXPERIMENTS_DIR
+from mascot.studies.engine import Tally, check_study_folder, run_plan, write_atomic
+from mascot.studies.executors import open_executor
+from mascot.studies.plan import RunSpec
 
 __all__ = [
     "Reproduction",
     "Run",
+    "StudyIncomplete",
     "doc_blocks",
     "over_seeds",
     "reproduce_study",
@@ -47,18 +54,6 @@ _BLOCK = re.compile(
     r"(<!-- /reproduce:(?P=study):(?P=block) -->)",
     re.S,
 )
-
-
-def write_atomic(path: Path, text: str) -> None:
-    """Write `text` to `path` through a temporary sibling, so it is never half-written."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 @dataclass(frozen=True)
@@ -75,31 +70,23 @@ class Run:
 
         return load_scenario(EXPERIMENTS_DIR / f"{self.scenario}.toml", list(self.overrides))
 
-    def execute(self, out_dir: Path, *, fresh: bool = False, overwrite: bool = False) -> dict:
-        """Run (or reuse) this mission; return its metrics."""
-        from mascot.apps.pipeline import run_scenario, scenario_sha256, simulate
+    def spec(self) -> RunSpec:
+        """The run as the engine takes it: the resolved scenario, checked as `mascot run`
+        checks it before it starts."""
+        from mascot.apps.pipeline import runner_for
 
         sc = self.load()
-        # Reuse a stored run only if it was made from the same resolved scenario: an edited
-        # scenario file (or a changed default) must not leave stale numbers in the report.
-        digest = scenario_sha256(sc)
-        metrics_file = out_dir / "runs" / f"{self.label}.json"
-        if metrics_file.is_file() and not fresh:
-            stored = json.loads(metrics_file.read_text())
-            if stored.pop("scenario_sha256", None) == digest:
-                return stored
-        if self.keep_folder:
-            metrics = run_scenario(sc, out_dir / self.label, overwrite=overwrite).metrics
-        else:
-            metrics = simulate(sc).metrics
-        metrics_file.parent.mkdir(parents=True, exist_ok=True)
-        write_atomic(metrics_file, json.dumps({**metrics, "scenario_sha256": digest}, indent=2))
-        return metrics
+        runner_for(sc).check(sc)
+        return RunSpec.from_scenario(self.label, sc, keep_folder=self.keep_folder)
 
 
-def _execute(args: tuple[Run, Path, bool, bool]) -> dict:
-    run, out_dir, fresh, overwrite = args
-    return run.execute(out_dir, fresh=fresh, overwrite=overwrite)
+class StudyIncomplete(Exception):
+    """Some runs of a study failed: the others are stored, the report lists the failures."""
+
+    def __init__(self, report: Path, failures: dict[str, str], runs: int) -> None:
+        super().__init__(f"{len(failures)} of {runs} runs failed (listed in {report})")
+        self.report = report
+        self.failures = failures
 
 
 @dataclass(frozen=True)
@@ -156,16 +143,16 @@ def _doc_files(docs: Path) -> list[Path]:
     return sorted(docs.glob("*.md")) + ([readme] if readme.is_file() else [])
 
 
-def _check_study_folder(out_dir: Path, runs: list[Run], *, overwrite: bool) -> None:
-    """Before any work: the study folder is new, empty or an earlier run of a study, and no
-    run folder it will write would replace a user's file."""
-    if is_mascot_folder(out_dir, "reproduction"):
-        check_output_folder(out_dir, overwrite=True)  # protected paths, files, writability
-    else:
-        check_output_folder(out_dir, overwrite=overwrite)
-    for run in runs:
-        if run.keep_folder:
-            check_output_folder(out_dir / run.label, overwrite=overwrite)
+def _incomplete(plan: Reproduction, name: str, failures: dict[str, str], runs: int) -> str:
+    lines = [
+        f"# {plan.title}",
+        "",
+        f"Incomplete: {len(failures)} of {runs} runs failed, so the study's tables are not "
+        "drawn (each needs every run). The other runs are stored; "
+        f"`mascot reproduce {name}` again reruns only the failed ones.",
+        "",
+    ]
+    return "\n".join([*lines, *(f"- `{label}`: {error}" for label, error in failures.items())])
 
 
 def reproduce_study(
@@ -177,35 +164,43 @@ def reproduce_study(
     fresh: bool = False,
     docs: Path | None = None,
     overwrite: bool = False,
-    progress: Callable[[float, float], None] | None = None,
+    progress: Callable[[Tally], None] | None = None,
+    engine: str = "local",
+    address: str | None = None,
 ) -> Path:
     """Run (or reuse) the runs of study `name` into `out_dir`; write report.md and
     summary.json there (and into `docs`); return the report's path.
 
-    Every scenario, the output folders and the docs' markers are checked before any run.
+    Every scenario, the output folders, the docs' markers and the engine (`jobs` local
+    processes, or the Dask scheduler at `address`) are checked before any run. If a run
+    fails, the others still run; then the report lists the failures and StudyIncomplete
+    is raised (nothing is written into `docs`).
     """
-    from mascot.apps.pipeline import runner_for
     from mascot.apps.studies import load_study
 
     plan = load_study(name)
-    for run in runs:
-        try:
-            sc = run.load()
-            runner_for(sc).check(sc)
-        except ConfigError as err:
-            raise ConfigError(f"study {name}, run {run.label}: {err}") from None
-    _check_study_folder(out_dir, runs, overwrite=overwrite)
-    if docs is not None and not docs.is_dir():
-        raise ConfigError(f"--docs {docs}: not a folder")
-    out_dir.mkdir(parents=True, exist_ok=True)
-    if not is_mascot_folder(out_dir, "reproduction"):
-        write_marker(out_dir, "reproduction", study=name)
-    results = _execute_all(runs, out_dir, jobs=jobs, fresh=fresh, overwrite=overwrite,
-                           progress=progress)  # fmt: skip
-    summary = plan.summarise(results, out_dir)
+    with open_executor(engine, jobs=jobs, address=address) as executor:
+        specs = []
+        for run in runs:
+            try:
+                specs.append(run.spec())
+            except ConfigError as err:
+                raise ConfigError(f"study {name}, run {run.label}: {err}") from None
+        check_study_folder(out_dir, "reproduction", specs, overwrite=overwrite)
+        if docs is not None and not docs.is_dir():
+            raise ConfigError(f"--docs {docs}: not a folder")
+        done = run_plan(specs, out_dir, kind="reproduction", executor=executor,
+                        resume=not fresh, overwrite=overwrite, progress=progress,
+                        study=name)  # fmt: skip
+    report = out_dir / "report.md"
+    if done.failures:
+        summary = {"complete": False, "runs": len(specs), "failures": done.failures}
+        write_atomic(out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
+        write_atomic(report, _incomplete(plan, name, done.failures, len(specs)) + "\n")
+        raise StudyIncomplete(report, done.failures, len(specs))
+    summary = plan.summarise(done.metrics, out_dir)
     blocks = plan.render(summary)
     write_atomic(out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
-    report = out_dir / "report.md"
     figures = [f"![{Path(f).stem}]({f})" for f in plan.figures]
     write_atomic(report, "\n\n".join([f"# {plan.title}", *blocks.values(), *figures]) + "\n")
     if docs is not None:
@@ -222,25 +217,3 @@ def reproduce_study(
             if new != text:
                 write_atomic(path, new)
     return report
-
-
-def _execute_all(runs, out_dir, *, jobs, fresh, overwrite, progress) -> dict[str, dict]:
-    results: dict[str, dict] = {}
-    tasks = [(r, out_dir, fresh, overwrite) for r in runs]
-    pool = ProcessPoolExecutor(max_workers=jobs) if jobs > 1 else None
-    iterator = pool.map(_execute, tasks) if pool else map(_execute, tasks)
-    try:
-        for k, (run, metrics) in enumerate(zip(runs, iterator, strict=True)):
-            results[run.label] = metrics
-            if progress is not None:
-                progress(k + 1, len(runs))
-    except BaseException:
-        # Interrupted or failed: stop the workers now (each removes its own staging folder
-        # on SIGTERM) instead of waiting for their current missions to finish.
-        for child in multiprocessing.active_children():
-            child.terminate()
-        raise
-    finally:
-        if pool is not None:
-            pool.shutdown(cancel_futures=True)
-    return results

@@ -20,6 +20,7 @@ from mascot.scenarios.schema import SwarmPathScenario
 __all__ = [
     "DEFAULT_STRATEGY",
     "EXPERIMENTS_DIR",
+    "FILE_COMMANDS",
     "SCENARIO_MODELS",
     "find_scenario",
     "named_scenarios",
@@ -32,6 +33,8 @@ SCENARIO_MODELS: dict[tuple[str, str | None], type[BaseModel]] = {
     ("swarm", "grid"): SwarmGridScenario,
     ("microgrid", None): MicrogridScenario,
 }
+# Files that are not one scenario, and the command that runs them.
+FILE_COMMANDS: dict[str, str] = {"comparison": "compare", "sweep": "sweep"}
 # The strategy a file of a kind with several strategies gets when it names none.
 DEFAULT_STRATEGY: dict[str, str] = {"swarm": "predefined_path"}
 
@@ -46,11 +49,12 @@ def scenario_model(data: dict[str, Any]) -> type[BaseModel]:
     if "kind" not in data:
         raise ConfigError(
             f"kind: missing; a scenario file states what it describes, one of "
-            f"{', '.join(repr(k) for k in kinds)} (or 'comparison' for `mascot compare`)"
+            f"{', '.join(repr(k) for k in kinds)} (or 'comparison' for `mascot compare`, "
+            "'sweep' for `mascot sweep`)"
         )
     kind = data["kind"]
-    if kind == "comparison":
-        raise ConfigError("kind: 'comparison' files are run with `mascot compare`")
+    if isinstance(kind, str) and kind in FILE_COMMANDS:
+        raise ConfigError(f"kind: {kind!r} files are run with `mascot {FILE_COMMANDS[kind]}`")
     if not isinstance(kind, str) or kind not in kinds:
         raise ConfigError(f"kind: {kind!r} is not a scenario kind; allowed: {', '.join(kinds)}")
     strategies = sorted(s for k, s in SCENARIO_MODELS if k == kind and s is not None)
