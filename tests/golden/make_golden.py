@@ -9,10 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
-from mascot.scenarios.build import build_swarm_mission
-from mascot.scenarios.build_grid import build_grid_mission
 from mascot.scenarios.loading import load_scenario
 from mascot.scenarios.registry import EXPERIMENTS_DIR
+from mascot.systems.grid.build import build_grid_mission
+from mascot.systems.path_nmpc.build import build_swarm_mission
 
 HERE = Path(__file__).parent
 

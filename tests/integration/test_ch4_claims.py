@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from mascot.apps.reproduce_ch4 import PATHS
+from mascot.systems.path_nmpc.study import PATHS
 
 pytestmark = pytest.mark.slow
 

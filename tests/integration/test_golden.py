@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from mascot.runtime.executor import agent_seeds
-from mascot.scenarios.build import build_swarm_mission
-from mascot.scenarios.build_grid import build_grid_mission
 from mascot.scenarios.loading import load_scenario
 from mascot.scenarios.registry import EXPERIMENTS_DIR
+from mascot.systems.grid.build import build_grid_mission
+from mascot.systems.path_nmpc.build import build_swarm_mission
 from mascot.testing import check_agent
 
 GOLDEN_DIR = Path(__file__).parents[1] / "golden"

@@ -16,7 +16,7 @@ from mascot.apps.pipeline import simulate
 from mascot.errors import ConfigError
 from mascot.metrics.coverage import min_pairwise_distance
 from mascot.scenarios.loading import load_scenario
-from mascot.simulation.grid_results import GridResult
+from mascot.systems.grid.result import GridResult
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 GRID = EXPERIMENTS / "ch7_grid_n9.toml"

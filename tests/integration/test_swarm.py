@@ -8,10 +8,11 @@ from numpy.testing import assert_allclose, assert_array_equal
 
 from mascot.apps.pipeline import simulate
 from mascot.metrics.coverage import min_pairwise_distance
-from mascot.scenarios.build import build_path, initial_positions
+from mascot.scenarios.build import build_path
 from mascot.scenarios.loading import load_scenario
 from mascot.scenarios.registry import EXPERIMENTS_DIR
-from mascot.simulation.results import SwarmResult
+from mascot.systems.path_nmpc.build import initial_positions
+from mascot.systems.path_nmpc.result import SwarmResult
 
 SINE = EXPERIMENTS_DIR / "ch4_sine_n5.toml"
 SHIPPED_LEADER_SPEEDS = [0.7, 0.8, 0.95]  # m/s: the ch. 4 study's leader limits (Sec. 4.6)

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from mascot.plots import microgrid as mg
-from mascot.plots.microgrid import (
+from mascot.systems.microgrid import plots as mg
+from mascot.systems.microgrid.plots import (
     battery_labels,
     decimate_minmax,
     mode_fractions,
@@ -25,7 +25,7 @@ from mascot.plots.microgrid import (
     plot_soc,
     save_microgrid_plots,
 )
-from mascot.simulation.microgrid_results import MicrogridResult
+from mascot.systems.microgrid.result import MicrogridResult
 
 matplotlib.use("Agg")
 

@@ -10,7 +10,7 @@ import pytest
 
 from mascot.controllers.pi import THESIS_PI_GAINS
 from mascot.models.converter import FAST_FILTER
-from mascot.simulation.microgrid_results import MicrogridResult, from_record, to_record
+from mascot.systems.microgrid.result import MicrogridResult, from_record, to_record
 
 T, N, M = 7, 2, 3
 

@@ -23,7 +23,7 @@ from mascot.plots.swarm import (
     recovery_intervals,
     save_swarm_plots,
 )
-from mascot.simulation.results import SwarmResult
+from mascot.systems.path_nmpc.result import SwarmResult
 
 matplotlib.use("Agg")
 

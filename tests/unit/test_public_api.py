@@ -17,7 +17,6 @@ def test_top_level_all_is_exact():
         "communication",
         "planners",
         "controllers",
-        "simulation",
         "metrics",
         "plots",
         "scenarios",
@@ -55,5 +54,5 @@ def test_no_module_lists_a_name_it_does_not_define():
         "mascot.controllers.coverage_nmpc",
         "mascot.planners.grid_formation",
         "mascot.controllers.consensus",
-        "mascot.plots.microgrid",
+        "mascot.systems.microgrid.plots",
     } <= checked

@@ -3,11 +3,11 @@
 import pytest
 
 from mascot.errors import ConfigError
-from mascot.scenarios.grid_schema import SwarmGridScenario
 from mascot.scenarios.loading import parse_scenario
-from mascot.scenarios.microgrid_schema import MicrogridScenario
 from mascot.scenarios.registry import DEFAULT_STRATEGY, find_scenario, named_scenarios
-from mascot.scenarios.schema import SwarmPathScenario
+from mascot.systems.grid.schema import SwarmGridScenario
+from mascot.systems.microgrid.schema import MicrogridScenario
+from mascot.systems.path_nmpc.schema import SwarmPathScenario
 
 
 def test_a_swarm_file_without_strategy_is_the_predefined_path_one():

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from mascot.errors import ConfigError
 from mascot.models.sensors import SensorNoise, quantise, sensor_read
 from mascot.scenarios.loading import parse_scenario
-from mascot.scenarios.microgrid_schema import Sensors
+from mascot.systems.microgrid.schema import Sensors
 
 P = Sensors().params()  # the documented defaults
 V_LO, V_LSB, I_LO, I_LSB, TOP = P.quantiser()

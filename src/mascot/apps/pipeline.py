@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,13 +16,9 @@ from pydantic import BaseModel
 
 from mascot.apps.folders import check_output_folder, staged_folder
 from mascot.errors import ConfigError
-from mascot.scenarios.grid_schema import SwarmGridScenario
 from mascot.scenarios.loading import scenario_to_toml
-from mascot.scenarios.microgrid_schema import MicrogridScenario
-from mascot.scenarios.schema import SwarmPathScenario
-from mascot.simulation.grid_results import GridResult
-from mascot.simulation.microgrid_results import MicrogridResult
-from mascot.simulation.results import SwarmResult
+from mascot.systems import ProgressCallback, Runner
+from mascot.systems.registry import SYSTEMS
 
 __all__ = [
     "RUNNERS",
@@ -35,8 +30,6 @@ __all__ = [
     "simulate",
 ]
 
-ProgressCallback = Callable[[float, float], None]
-
 
 @dataclass
 class RunOutput:
@@ -47,131 +40,7 @@ class RunOutput:
     out_dir: Path | None = None
 
 
-@dataclass(frozen=True)
-class Runner:
-    """How one kind of scenario is checked, simulated and plotted."""
-
-    check: Callable[[BaseModel], None]  # every check that needs more than the schema
-    simulate: Callable[[BaseModel, ProgressCallback | None], tuple[object, dict]]
-    plot: Callable[[BaseModel, object, Path], None]  # PNG plots of (scenario, result) into a folder
-    horizon: Callable[[BaseModel], float]  # simulated seconds, for the progress bar
-    read: Callable[[Path], object]  # the result container from a run folder's trace.npz
-    animate: Callable[[object, Path], None] | None = None  # an animation, if the kind has one
-    note: Callable[[BaseModel], str | None] | None = None  # said before the run, if anything
-
-
-def _swarm_check(sc: SwarmPathScenario) -> None:
-    from mascot.scenarios.build import check_geometry
-
-    check_geometry(sc)
-
-
-def _swarm_simulate(sc: SwarmPathScenario, progress: ProgressCallback | None):
-    from mascot.metrics.coverage import swarm_metrics
-    from mascot.scenarios.build import build_swarm_mission
-
-    mission = build_swarm_mission(sc)
-    result = mission.run(progress)
-    metrics = swarm_metrics(result, transient_s=sc.metrics.transient_s)
-    return result, metrics
-
-
-def _swarm_plot(sc: SwarmPathScenario, result, folder: Path) -> None:
-    from mascot.metrics.coverage import covered_region
-    from mascot.plots.swarm import save_swarm_plots
-
-    save_swarm_plots(result, folder, covered=covered_region(result))
-
-
-def _swarm_animate(result, folder: Path) -> None:
-    from mascot.plots.animation import save_mission_gif
-
-    save_mission_gif(result, folder / "mission.gif")
-
-
-def _grid_check(sc: SwarmGridScenario) -> None:
-    from mascot.scenarios.build_grid import check_grid
-
-    check_grid(sc)
-
-
-def _grid_simulate(sc: SwarmGridScenario, progress: ProgressCallback | None):
-    from mascot.metrics.grid import grid_metrics
-    from mascot.scenarios.build_grid import build_grid_mission
-
-    result = build_grid_mission(sc).run(progress)
-    metrics = grid_metrics(result, sample_s=sc.metrics.sample_s)
-    return result, metrics
-
-
-def _grid_plot(sc: SwarmGridScenario, result, folder: Path) -> None:
-    from mascot.plots.grid import save_grid_plots
-
-    save_grid_plots(result, folder, sample_s=sc.metrics.sample_s)
-
-
-def _microgrid_check(sc: MicrogridScenario) -> None:
-    from mascot.scenarios.build_microgrid import check_microgrid
-
-    check_microgrid(sc)
-
-
-def _microgrid_simulate(sc: MicrogridScenario, progress: ProgressCallback | None):
-    from mascot.metrics.microgrid import microgrid_metrics
-    from mascot.scenarios.build_microgrid import run_microgrid
-
-    result = run_microgrid(sc, progress)
-    return result, microgrid_metrics(result)
-
-
-def _microgrid_note(sc: MicrogridScenario) -> str | None:
-    """Warn that numba compiles the loop on the first run (no cached machine code yet)."""
-    from mascot.simulation import microgrid
-
-    loop = (
-        microgrid.simulate_ideal if sc.simulation.plant == "ideal" else microgrid.simulate_converter
-    )
-    cached = Path(loop.stats.cache_path).glob(f"*.{loop.__name__}-*.nbi")
-    if any(cached):
-        return None
-    return (
-        "first run of this microgrid loop: compiling it once with numba (about 10-20 s); "
-        "later runs reuse the compiled code"
-    )
-
-
-def _microgrid_plot(sc: MicrogridScenario, result, folder: Path) -> None:
-    from mascot.plots.microgrid import save_microgrid_plots
-
-    save_microgrid_plots(result, folder)
-
-
-RUNNERS: dict[type[BaseModel], Runner] = {
-    SwarmPathScenario: Runner(
-        _swarm_check,
-        _swarm_simulate,
-        _swarm_plot,
-        lambda sc: sc.simulation.max_time_s,
-        read=SwarmResult.read,
-        animate=_swarm_animate,
-    ),
-    SwarmGridScenario: Runner(
-        _grid_check,
-        _grid_simulate,
-        _grid_plot,
-        lambda sc: sc.simulation.max_time_s,
-        read=GridResult.read,
-        animate=_swarm_animate,  # the same top view
-    ),
-    MicrogridScenario: Runner(
-        _microgrid_check,
-        _microgrid_simulate,
-        _microgrid_plot,
-        lambda sc: sc.simulation.duration_s,
-        read=MicrogridResult.read,
-        note=_microgrid_note,
-    ),
-}
+RUNNERS: dict[type[BaseModel], Runner] = {system.schema: system.runner for system in SYSTEMS}
 
 
 def runner_for(scenario: BaseModel) -> Runner:

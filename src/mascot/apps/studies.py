@@ -1,22 +1,21 @@
 """The studies `mascot reproduce` knows: name -> where its plan lives, and what it shows.
 
 Kept apart from the study modules (which import the whole simulation stack) so that the CLI
-can list the studies in its help without importing them. Adding a study is one line here and
-a module defining a `Reproduction` (see `mascot.apps.reproduce`).
+can list the studies in its help without importing them. A system declares its studies in
+`System.studies`: a module defining a `Reproduction` (see `mascot.apps.reproduce`), one line.
 """
 
 from __future__ import annotations
 
 import importlib
 
+from mascot.systems.registry import SYSTEMS
+
 __all__ = ["STUDIES", "load_study"]
 
-# name -> ("module:attribute" of its Reproduction, one-line description)
+# name -> ("module:attribute" of its Reproduction, one-line description), from every system.
 STUDIES: dict[str, tuple[str, str]] = {
-    "ch4": ("mascot.apps.reproduce_ch4:CH4", "Tables 4.2, 4.3, leader speed vs eta, safety"),
-    "ch4-backends": ("mascot.apps.reproduce_ch4:BACKENDS", "RTI vs converged NMPC closed loops"),
-    "ch7": ("mascot.apps.reproduce_ch7:CH7", "grid formation, corner rules, rendezvous, vs ch. 4"),
-    "ch8": ("mascot.apps.reproduce_ch8:CH8", "Examples 1-3, sensors, bus-voltage loop"),
+    name: study for system in SYSTEMS for name, study in system.studies.items()
 }
 
 

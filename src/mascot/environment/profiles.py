@@ -13,8 +13,8 @@ This module holds the container and the argument checks its sources share; the d
 * `mascot.environment.profile_csv`: knots read from and written to CSV.
 
 Error messages name the argument of the function that was called (`duration_s`, `path`);
-a scenario checks its keys first (`mascot.scenarios.microgrid_schema`) and reports a CSV's
-problems under `profiles.file` (`mascot.scenarios.build_microgrid`), so a scenario's errors
+a scenario checks its keys first (`mascot.systems.microgrid.schema`) and reports a CSV's
+problems under `profiles.file` (`mascot.systems.microgrid.build`), so a scenario's errors
 name its dotted keys. The messages a valid scenario can still reach from here (a missing
 optional package, a day without demand) name theirs.
 """

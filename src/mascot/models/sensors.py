@@ -14,7 +14,7 @@ never tested. This module gives the controller realistic readings:
 - offset: one constant per sensor, drawn N(0, offset^2) once per run (calibration residue).
 - noise: white Gaussian, N(0, noise^2), a fresh draw for every reading.
 
-Defaults (scenario section `[sensors]`, `scenarios.microgrid_schema.Sensors`): 12 bits over
+Defaults (scenario section `[sensors]`, `systems.microgrid.schema.Sensors`): 12 bits over
 0..60 V (LSB 14.6 mV) with 5 mV noise and 30 mV offsets (0.05 % of full scale); currents over
 +-25 A (LSB 12.2 mA) with 10 mA noise and 20 mA offsets, the order of a calibrated shunt or
 closed-loop Hall sensor with a 12-bit ADC.
@@ -89,7 +89,7 @@ def sensor_read(x: float, error: float, lo: float, lsb: float, top: int) -> floa
     """One reading of the value x: quantise(x + error) with `error` = offset + noise.
 
     Mid-tread quantiser with codes 0..top: lo + lsb * clip(round((x + error - lo) / lsb)).
-    Compiled with numba; the loops of `mascot.simulation.microgrid` call it.
+    Compiled with numba; the loops of `mascot.systems.microgrid.loops` call it.
     """
     code = math.floor((x + error - lo) / lsb + 0.5)
     if code < 0.0:

@@ -20,8 +20,8 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
 
 from mascot.plots.swarm import COVERED_COLOR, LEADER_COLOR, _planar_limits, agent_colors
-from mascot.simulation.grid_results import GridResult
-from mascot.simulation.results import SwarmResult
+from mascot.systems.grid.result import GridResult
+from mascot.systems.path_nmpc.result import SwarmResult
 
 __all__ = ["save_mission_gif"]
 

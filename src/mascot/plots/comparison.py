@@ -10,8 +10,8 @@ from matplotlib.patches import PathPatch
 from shapely.geometry.base import BaseGeometry
 
 from mascot.plots.files import TAB10, save_figures
-from mascot.plots.grid import plot_circularity
 from mascot.plots.swarm import _polygon_path, _polygons
+from mascot.systems.grid.plots import plot_circularity
 
 __all__ = ["plot_coverage_comparison", "save_comparison_plots"]
 

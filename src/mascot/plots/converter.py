@@ -18,7 +18,7 @@ from matplotlib.figure import Figure
 
 from mascot.controllers.current_loop import LoopReport, loop_analysis
 from mascot.models.converter import SLOW_FILTER
-from mascot.simulation.microgrid_results import MicrogridResult
+from mascot.systems.microgrid.result import MicrogridResult
 
 __all__ = ["plot_current_loop", "plot_run_current_loop"]
 

@@ -21,7 +21,7 @@ from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 from shapely.geometry.base import BaseGeometry
 
 from mascot.plots.files import TAB10, save_figures
-from mascot.simulation.results import SwarmResult
+from mascot.systems.path_nmpc.result import SwarmResult
 
 __all__ = [
     "agent_colors",

@@ -1,7 +1,7 @@
 """What a scenario file can describe (its `kind` and `strategy`), and the named scenarios.
 
-`mascot run` dispatches on `kind` and, for swarms, `strategy`. Later chapters register their
-scenario models here.
+`mascot run` dispatches on `kind` and, for swarms, `strategy`: the keys of the systems in
+`systems.registry.SYSTEMS`.
 """
 
 from __future__ import annotations
@@ -13,9 +13,7 @@ from typing import Any
 from pydantic import BaseModel
 
 from mascot.errors import ConfigError
-from mascot.scenarios.grid_schema import SwarmGridScenario
-from mascot.scenarios.microgrid_schema import MicrogridScenario
-from mascot.scenarios.schema import SwarmPathScenario
+from mascot.systems.registry import SYSTEMS
 
 __all__ = [
     "DEFAULT_STRATEGY",
@@ -29,9 +27,7 @@ __all__ = [
 
 # (kind, strategy) -> model; strategy None for kinds that have a single one.
 SCENARIO_MODELS: dict[tuple[str, str | None], type[BaseModel]] = {
-    ("swarm", "predefined_path"): SwarmPathScenario,
-    ("swarm", "grid"): SwarmGridScenario,
-    ("microgrid", None): MicrogridScenario,
+    system.key: system.schema for system in SYSTEMS
 }
 # Files that are not one scenario, and the command that runs them.
 FILE_COMMANDS: dict[str, str] = {"comparison": "compare", "sweep": "sweep"}

@@ -1,0 +1,64 @@
+"""Thesis ch. 4: a leader-follower swarm of NMPC agents on a predefined path."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from mascot.systems import ProgressCallback, Runner, System
+from mascot.systems.path_nmpc.result import SwarmResult
+from mascot.systems.path_nmpc.schema import SwarmPathScenario
+
+__all__ = ["SYSTEM"]
+
+
+def _check(sc: SwarmPathScenario) -> None:
+    from mascot.systems.path_nmpc.build import check_geometry
+
+    check_geometry(sc)
+
+
+def _simulate(sc: SwarmPathScenario, progress: ProgressCallback | None):
+    from mascot.systems.path_nmpc.build import build_swarm_mission
+    from mascot.systems.path_nmpc.metrics import swarm_metrics
+
+    result = build_swarm_mission(sc).run(progress)
+    return result, swarm_metrics(result, transient_s=sc.metrics.transient_s)
+
+
+def _plot(sc: SwarmPathScenario, result, folder: Path) -> None:
+    from mascot.metrics.coverage import covered_region
+    from mascot.plots.swarm import save_swarm_plots
+
+    save_swarm_plots(result, folder, covered=covered_region(result))
+
+
+def animate_swarm(result, folder: Path) -> None:
+    """The top-view GIF of a swarm mission (both swarm systems)."""
+    from mascot.plots.animation import save_mission_gif
+
+    save_mission_gif(result, folder / "mission.gif")
+
+
+SYSTEM = System(
+    name="path_nmpc",
+    chapter="4",
+    schema=SwarmPathScenario,
+    runner=Runner(
+        _check,
+        _simulate,
+        _plot,
+        lambda sc: sc.simulation.max_time_s,
+        read=SwarmResult.read,
+        animate=animate_swarm,
+    ),
+    studies={
+        "ch4": (
+            "mascot.systems.path_nmpc.study:CH4",
+            "Tables 4.2, 4.3, leader speed vs eta, safety",
+        ),
+        "ch4-backends": (
+            "mascot.systems.path_nmpc.study:BACKENDS",
+            "RTI vs converged NMPC closed loops",
+        ),
+    },
+)

@@ -32,7 +32,7 @@ from matplotlib.patches import Patch
 from matplotlib.ticker import MaxNLocator
 
 from mascot.plots.files import TAB10, save_figures
-from mascot.simulation.microgrid_results import MicrogridResult
+from mascot.systems.microgrid.result import MicrogridResult
 
 __all__ = [
     "DECIMATE_ABOVE",

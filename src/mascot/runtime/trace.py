@@ -1,4 +1,4 @@
-"""Result container of a swarm mission and its on-disk form (`trace.npz`).
+"""The trace containers every result builds on, and their on-disk form (`trace.npz`).
 
 Axis convention: `(time, agent, dim)`. Sample `k` is time `k * ts_s`; arrays of states have
 `T + 1` samples (initial state included), arrays of inputs and per-step solver data have `T`.
@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["NpzTrace", "SwarmResult", "SwarmTrace"]
+__all__ = ["NpzTrace", "SwarmTrace"]
 
 _SCALARS = {"float": float, "bool": bool, "int": int, "str": str}
 
@@ -88,25 +88,3 @@ class SwarmTrace(NpzTrace):
     def half_sides(self) -> np.ndarray:
         """(T+1, N) m, half side of each square footprint, Eqs. (4.8)/(7.2): z tan(phi/2)."""
         return self.positions[:, :, 2] * np.tan(np.deg2rad(self.aperture_deg) / 2.0)
-
-
-@dataclass(frozen=True)
-class SwarmResult(SwarmTrace):
-    """A ch. 4 mission (`SwarmTrace` and what its NMPC agents add).
-
-    Attributes
-    ----------
-    z_ref : (T+1, N) m, reference altitude from the measured bandwidth, Eq. (4.19)
-    recovery : (T,) bool, swarm in the recovery state during step k (Sec. 4.3)
-    solve_ms : (T, N) ms, wall time of each agent's NMPC solve (not deterministic)
-    solver_failed : (T, N) bool, solve failed and the shifted previous plan was applied
-    safety_active : (T, N) bool, the safety filter changed the agent's command at step k
-    actuation_edges : (E, 2) int, the actuation graph's edges (Fig. 4.4.1)
-    """
-
-    z_ref: np.ndarray
-    recovery: np.ndarray
-    solve_ms: np.ndarray
-    solver_failed: np.ndarray
-    safety_active: np.ndarray
-    actuation_edges: np.ndarray

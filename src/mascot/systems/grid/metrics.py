@@ -12,14 +12,9 @@ import shapely
 
 from mascot.controllers.bounded_velocity import pursuit_lag
 from mascot.metrics.communication import communication_metrics
-from mascot.metrics.coverage import (
-    finite_or_none,
-    min_pairwise_distance,
-    rising_edges,
-    swept_area,
-)
+from mascot.metrics.coverage import finite_or_none, min_pairwise_distance, rising_edges, swept_area
 from mascot.metrics.formation import circularity, coverage_gaps, mission_samples
-from mascot.simulation.grid_results import GridResult
+from mascot.systems.grid.result import GridResult
 
 __all__ = ["grid_metrics"]
 

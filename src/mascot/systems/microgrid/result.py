@@ -3,8 +3,8 @@
 Axis convention `(time, unit)`: samples every `dt_s` s (every recorded sample for the
 converter plant). Currents in A, positive when a battery discharges or a source supplies.
 
-The result holds everything its metrics and plots read (`mascot.metrics.microgrid`,
-`mascot.plots.microgrid`, `mascot.plots.converter`): the trace, the totals the loops keep over
+The result holds everything its metrics and plots read (`systems.microgrid.metrics`,
+`systems.microgrid.plots`, `plots.converter`): the trace, the totals the loops keep over
 every controller sample, the consensus tolerance and, for the converter plant, the current
 loop that ran (converter and PI), so none of them needs the scenario.
 """
@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from mascot.simulation.results import NpzTrace
+from mascot.runtime.trace import NpzTrace
 
 if TYPE_CHECKING:
     from mascot.controllers.pi import PIGains

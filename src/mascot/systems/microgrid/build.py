@@ -24,8 +24,7 @@ from mascot.models.converter import (
     discrete_converter_ss,
 )
 from mascot.models.sensors import SensorNoise, quantise
-from mascot.scenarios.microgrid_schema import MicrogridScenario
-from mascot.simulation.microgrid import (
+from mascot.systems.microgrid.loops import (
     CIRCULATION_EPS_A,
     ERROR_HISTOGRAM,
     Bus,
@@ -37,7 +36,8 @@ from mascot.simulation.microgrid import (
     simulate_converter,
     simulate_ideal,
 )
-from mascot.simulation.microgrid_results import MicrogridResult, to_record
+from mascot.systems.microgrid.result import MicrogridResult, to_record
+from mascot.systems.microgrid.schema import MicrogridScenario
 
 __all__ = [
     "build_profiles",

@@ -17,7 +17,7 @@ from mascot.metrics.coverage import swept_area
 from mascot.metrics.formation import circularity, mission_samples
 from mascot.plots.files import TAB10, save_figures
 from mascot.plots.swarm import LEADER_COLOR, _draw_covered_2d, _planar_limits, agent_colors
-from mascot.simulation.grid_results import GridResult
+from mascot.systems.grid.result import GridResult
 
 __all__ = [
     "SNAPSHOT_TIMES_S",

@@ -20,8 +20,8 @@ from mascot.planners.paths import ArcLengthPath
 from mascot.runtime.executor import ExecutorTrace, LockstepExecutor
 from mascot.runtime.plant import Plant
 from mascot.runtime.transport import Transport
-from mascot.simulation.results import SwarmResult
 from mascot.systems.path_nmpc.agents import CoverageAgent, Measurement
+from mascot.systems.path_nmpc.result import SwarmResult
 
 __all__ = ["SwarmMission"]
 

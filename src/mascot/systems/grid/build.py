@@ -12,8 +12,8 @@ import numpy as np
 from mascot.planners.grid_formation import GridLayout
 from mascot.planners.rendezvous import assign_cells, random_start
 from mascot.scenarios.build import area_bounds, build_field, check_path, check_start_separation
-from mascot.scenarios.grid_schema import SwarmGridScenario
-from mascot.simulation.grid_mission import GridMission
+from mascot.systems.grid.mission import GridMission
+from mascot.systems.grid.schema import SwarmGridScenario
 
 __all__ = ["build_grid_mission", "check_grid"]
 

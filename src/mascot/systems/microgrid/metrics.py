@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mascot.simulation.microgrid_results import MicrogridResult
+from mascot.systems.microgrid.result import MicrogridResult
 
 __all__ = ["consensus_time", "microgrid_metrics"]
 

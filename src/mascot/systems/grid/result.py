@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mascot.simulation.results import SwarmTrace
+from mascot.runtime.trace import SwarmTrace
 
 __all__ = ["GridResult"]
 

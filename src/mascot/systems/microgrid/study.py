@@ -54,8 +54,8 @@ def ch8_summary(results: dict[str, dict], out_dir: Path) -> dict:
     from mascot.controllers.current_loop import loop_analysis
     from mascot.controllers.pi import THESIS_PI_GAINS
     from mascot.models.converter import FAST_FILTER, SLOW_FILTER
-    from mascot.plots.microgrid import plot_bus_voltage
-    from mascot.simulation.microgrid_results import MicrogridResult
+    from mascot.systems.microgrid.plots import plot_bus_voltage
+    from mascot.systems.microgrid.result import MicrogridResult
 
     examples = {
         run: {

@@ -21,8 +21,8 @@ from mascot.planners.rendezvous import RendezvousLines
 from mascot.runtime.executor import ExecutorTrace, LockstepExecutor
 from mascot.runtime.plant import Plant
 from mascot.runtime.transport import Transport
-from mascot.simulation.grid_results import GridResult
 from mascot.systems.grid.agents import GridAgent, GridMeasurement, Rendezvous
+from mascot.systems.grid.result import GridResult
 
 __all__ = ["GridMission"]
 
@@ -31,7 +31,7 @@ ProgressCallback = Callable[[float, float], None]
 
 @dataclass
 class GridMission:
-    """A wired ch. 7 mission: built by `mascot.scenarios.build_grid`, run with `run()`."""
+    """A wired ch. 7 mission: built by `mascot.systems.grid.build`, run with `run()`."""
 
     layout: GridLayout
     path: ArcLengthPath

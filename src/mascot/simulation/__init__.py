@@ -1,1 +1,0 @@
-"""Closed loops and their result containers."""

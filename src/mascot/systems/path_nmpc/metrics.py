@@ -1,0 +1,82 @@
+"""Metrics of a ch. 4 mission: the dictionary written to `metrics.json`, a pure function of
+the `SwarmResult` (keys documented in docs/scenarios.md)."""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+from mascot.metrics.communication import communication_metrics
+from mascot.metrics.coverage import (
+    covered_region,
+    efficiency,
+    finite_or_none,
+    min_pairwise_distance,
+    rising_edges,
+)
+from mascot.metrics.formation import circularity, coverage_gaps, detachment_ratios
+from mascot.systems.path_nmpc.result import SwarmResult
+
+__all__ = ["swarm_metrics"]
+
+
+def swarm_metrics(result: SwarmResult, *, transient_s: float) -> dict[str, object]:
+    """Metrics of a ch. 4 mission (see docs/scenarios.md for the meaning of each key)."""
+    covered = covered_region(result)
+    xmin, ymin, xmax, ymax = result.area_bounds
+    area = shapely.box(xmin, ymin, xmax, ymax)
+    err = result.positions[:, :, 2] - result.z_ref
+    after = result.time >= transient_s
+    tan_half = np.tan(np.deg2rad(result.aperture_deg) / 2)
+    ratios = detachment_ratios(result.positions, result.actuation_edges, tan_half)
+    detached = (ratios >= 1.0).any(axis=1) if ratios.size else np.zeros(len(result.time), bool)
+    leader_err = np.linalg.norm(result.positions[:, 0, :2] - result.path_ref, axis=1)
+    speeds = np.abs(result.inputs)
+    cp = circularity(result.positions, aperture_deg=result.aperture_deg)
+    disconnected, holes = coverage_gaps(result.positions, aperture_deg=result.aperture_deg)
+    solve = result.solve_ms.ravel()
+
+    def rmse(e: np.ndarray) -> list[float] | None:  # None (JSON null) when there is no sample
+        return np.sqrt(np.mean(e**2, axis=0)).tolist() if len(e) else None
+
+    return {
+        "n_agents": result.n_agents,
+        "mission_complete": bool(result.mission_complete),
+        "mission_time_s": float(result.time[-1]),
+        "covered_area_m2": float(covered.area),
+        "covered_area_in_target_m2": float(covered.intersection(area).area),
+        "target_area_m2": float(area.area),
+        "efficiency_eta": efficiency(result),
+        "time_in_recovery_s": float(result.recovery.sum() * result.ts_s),
+        "recovery_entries": rising_edges(result.recovery),
+        "detachment_events": rising_edges(detached),
+        "circularity_mean": float(cp.mean()),
+        "circularity_min": float(cp.min()),
+        "coverage_gap_time_s": float(np.sum(disconnected | holes) * result.ts_s),
+        "altitude_rmse_m": {
+            "per_agent": rmse(err),
+            "overall": float(np.sqrt(np.mean(err**2))),
+        },
+        "altitude_rmse_after_transient_m": {
+            "transient_s": float(transient_s),
+            "per_agent": rmse(err[after]),
+            "overall": float(np.sqrt(np.mean(err[after] ** 2))) if after.any() else None,
+        },
+        "leader_path_error_rmse_m": float(np.sqrt(np.mean(leader_err**2))),
+        "min_distance_m": finite_or_none(min_pairwise_distance(result).min()),
+        "safety_distance_m": float(2 * result.r_safe_m),
+        "max_abs_input_mps": {
+            "leader_xy": float(speeds[:, 0, :2].max()) if len(speeds) else 0.0,
+            "followers_xy": float(speeds[:, 1:, :2].max()) if len(speeds) else 0.0,
+            "z": float(speeds[:, :, 2].max()) if len(speeds) else 0.0,
+        },
+        "safety_filter_active_fraction": float(result.safety_active.mean())
+        if result.safety_active.size
+        else 0.0,
+        "solver_failures": int(result.solver_failed.sum()),
+        "solver_calls": int(result.solver_failed.size),
+        "solve_ms_median": float(np.median(solve)) if solve.size else None,
+        "solve_ms_p95": float(np.percentile(solve, 95)) if solve.size else None,
+        "solve_ms_max": float(solve.max()) if solve.size else None,
+        **communication_metrics(result),
+    }
