@@ -13,7 +13,7 @@ from matplotlib.patches import PathPatch
 from PIL import Image
 
 from mascot.plots.animation import _burn_footprints, save_mission_gif
-from mascot.plots.swarm import (
+from mascot.systems.path_nmpc.plots import (
     _ground_triangles,
     plot_altitude_error,
     plot_coverage_2d,

@@ -27,7 +27,7 @@ def _simulate(sc: SwarmPathScenario, progress: ProgressCallback | None):
 
 def _plot(sc: SwarmPathScenario, result, folder: Path) -> None:
     from mascot.metrics.coverage import covered_region
-    from mascot.plots.swarm import save_swarm_plots
+    from mascot.systems.path_nmpc.plots import save_swarm_plots
 
     save_swarm_plots(result, folder, covered=covered_region(result))
 
