@@ -9,19 +9,35 @@ drives c to c_r with |v| < M for all t (the theorem of Sec. 7.3, proved with the
 coordinates xi_2 = tan(a v) (7.28) and the Lyapunov function (7.32)).
 
 Numerics: v / tan(a v) has the finite limit 1/a = 2M/pi at v = 0; it is evaluated as
-cos(a v) / (a sinc(a v / pi)) with numpy's sinc, exact at 0 and smooth around it. At |v| -> M
-both terms vanish (cos -> 0), which is what keeps v inside the bound in continuous time; a
-discrete integrator can still step onto or past M, so velocities are first clipped to
-(1 - 1e-12) M, where the law is defined and pushes back inward.
+cos(a v) v / sin(a v), and as 1/a at exactly 0. At |v| -> M both terms vanish (cos -> 0),
+which is what keeps v inside the bound in continuous time; a discrete integrator can still
+step onto or past M, so velocities are first clipped to (1 - 1e-12) M, where the law is
+defined and pushes back inward. The law is one numba ufunc: each agent applies it to its own
+three axes every control step, where NumPy's per-call overhead on 3-vectors cost four times
+the arithmetic.
 """
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 
 __all__ = ["bounded_velocity_control", "lyapunov", "pursuit_lag", "to_xi"]
 
 _INSIDE = 1.0 - 1e-12
+
+
+@numba.vectorize(["float64(float64, float64, float64, float64, float64, float64)"], cache=True)
+def _law(c: float, v: float, c_ref: float, kp: float, kd: float, m: float) -> float:
+    a = math.pi / (2.0 * m)
+    v = min(max(v, -_INSIDE * m), _INSIDE * m)
+    av = a * v
+    cos, sin = math.cos(av), math.sin(av)
+    v_over_tan = cos / a if av == 0.0 else cos * v / sin  # v / tan(a v), = 2M/pi at v = 0
+    gain = 2.0 * m / math.pi
+    return -kd * gain * sin * cos - gain * kp * cos * cos * v_over_tan * (c - c_ref)
 
 
 def bounded_velocity_control(
@@ -37,16 +53,7 @@ def bounded_velocity_control(
 
     position, reference m; velocity m/s (|v| < m); kp 1/s^2 > 0; kd 1/s > 0; m m/s > 0.
     """
-    a = np.pi / (2.0 * m)
-    # np.minimum/np.maximum and the inlined np.sinc: the same arithmetic as np.clip and
-    # np.sinc without their Python wrappers, which cost more than the law on one agent's 3 axes.
-    v = np.minimum(np.maximum(np.asarray(velocity, dtype=float), -_INSIDE * m), _INSIDE * m)
-    av = a * v
-    c, s = np.cos(av), np.sin(av)
-    y = np.pi * np.where(av == 0, 1.0e-20, av / np.pi)
-    v_over_tan = c / (a * (np.sin(y) / y))  # v / tan(a v) = c / (a sinc), = 2M/pi at v = 0
-    error = np.asarray(position, dtype=float) - np.asarray(reference, dtype=float)
-    return -kd * (2.0 * m / np.pi) * s * c - (2.0 * m / np.pi) * kp * c * c * v_over_tan * error
+    return _law(position, velocity, reference, kp, kd, m)
 
 
 def to_xi(position: np.ndarray, velocity: np.ndarray, *, m: float) -> tuple[np.ndarray, np.ndarray]:
