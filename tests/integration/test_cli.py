@@ -148,6 +148,8 @@ def test_summary_has_units_full_keys_and_dashes(mascot, cli_env, tmp_path):
     metrics = json.loads((tmp_path / "s" / "metrics.json").read_text())
     assert rows["covered_area_m2"] == [f"{metrics['covered_area_m2']:.1f}", "m²"]
     assert rows["solve_ms_median"][1] == "ms" and rows["mission_time_s"] == ["10.00", "s"]
+    assert rows["bytes_sent.total"] == [str(metrics["bytes_sent"]["total"]), "B"]
+    assert rows["traffic_kbps.total"][1] == "kbit/s"
     assert rows["altitude_rmse_after_transient_m.overall"] == ["-", "m"]  # null: a 10 s run
     assert "altitude_rmse_after_transient_m.transient_s" in rows  # the longest key, whole
     assert proc.stdout.rstrip().endswith(f"results in {tmp_path / 's'}")

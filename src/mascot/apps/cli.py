@@ -188,6 +188,8 @@ def unit_of(key: str) -> str:
             return _UNITS[words[-1]]
         if "ms" in words[1:-1]:  # solve_ms_median
             return "ms"
+        if words[0] == "bytes":  # bytes_sent
+            return "B"
     return ""
 
 
