@@ -11,7 +11,7 @@ from scipy.integrate import quad
 
 from mascot.environment.bandwidth import BandwidthField, reference_altitude
 from mascot.models.camera import footprint_polygons, half_side, swept_footprints
-from mascot.models.dynamics import DoubleIntegrator, SingleIntegrator
+from mascot.models.dynamics import DoubleIntegrator, SingleIntegrator, VelocityLag
 from mascot.planners.paths import road_path, semicircle_path, sine_path
 
 finite = st.floats(-100, 100, allow_nan=False)
@@ -189,3 +189,63 @@ def test_single_integrator_rollout_is_the_step_repeated(x0, steps, ts):
         expected.append(x)
     # round-off of a sum of at most 12 terms of |ts u| <= 1 m on positions up to 100 m
     assert_allclose(model.rollout(np.array(x0), u), expected, rtol=0, atol=1e-12)
+
+
+def test_velocity_lag_is_rk4_of_6_3_close_to_the_exact_solution():
+    """(6.3) is linear: for a held u, v(t) = u + (v0 - u) e^{-t/tau} and
+    p(t) = p0 + u t + tau (v0 - u)(1 - e^{-t/tau}). One RK4 step of Ts = 0.1 s with tau = 0.3 s
+    (Table 6.2) has a local error of order (Ts/tau)^5 / 120 ~ 3e-5 relative."""
+    from scipy.linalg import expm
+
+    model = VelocityLag(0.1, 0.3)
+    x0 = np.array([1.0, -2.0, 3.0, 0.4, -0.2, 0.0])
+    u = np.array([1.0, 0.5, -0.3])
+    x, t = x0.copy(), 0.0
+    for _ in range(50):  # 5 s: the velocity has settled on the command
+        x = model.step(x, u)
+        t += 0.1
+    v0, p0, tau = x0[3:], x0[:3], 0.3
+    decay = np.exp(-t / tau)
+    exact = np.concatenate([p0 + u * t + tau * (v0 - u) * (1 - decay), u + (v0 - u) * decay])
+    assert_allclose(x, exact, atol=1e-4)  # m and m/s: the RK4 error accumulated over 50 steps
+    # the exact discretisation, as a cross-check of the closed form above
+    a = np.zeros((6, 6))
+    a[:3, 3:] = np.eye(3)
+    a[3:, 3:] = -np.eye(3) / tau
+    b = np.vstack([np.zeros((3, 3)), np.eye(3) / tau])
+    m = expm(np.block([[a, b], [np.zeros((3, 9))]]) * t)
+    assert_allclose(m[:6, :6] @ x0 + m[:6, 6:] @ u, exact, atol=1e-12)
+
+
+def test_velocity_lag_twin_agrees():
+    from mascot.testing import check_casadi_twin
+
+    check_casadi_twin(VelocityLag(0.1, 0.3), rng=np.random.default_rng(3))
+
+
+def test_hotspot_field_is_eq_6_6():
+    from mascot.environment.bandwidth import HotspotField
+
+    field = HotspotField(500.0, np.array([[0.0, 0.0], [100.0, 0.0]]), np.array([4000.0, 2000.0]),
+                         np.array([10.0, 20.0]))  # fmt: skip
+    # at the first centre: base + its peak + the second one's tail at 100 m (exp(-12.5))
+    assert field(0.0, 0.0) == pytest.approx(500 + 4000 + 2000 * np.exp(-(100**2) / 800))
+    # one sigma from the first centre; the second adds its tail at 100.5 m
+    tail = 2000 * np.exp(-(100**2 + 10**2) / 800)
+    assert field(0.0, 10.0) == pytest.approx(500 + 4000 * np.exp(-0.5) + tail, rel=1e-12)
+    assert field(1e4, 1e4) == pytest.approx(500.0)
+    grid = field.on_grid((0.0, -10.0, 100.0, 10.0), 5.0)
+    assert grid.values.shape == (5, 21)
+    assert grid(50.0, 0.0) == pytest.approx(field(50.0, 0.0))  # a node: exact
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.floats(0, 50), st.floats(0, 50), st.floats(0, 2 * np.pi))
+def test_one_hotspot_decreases_with_distance(r1, dr, angle):
+    from mascot.environment.bandwidth import HotspotField
+
+    field = HotspotField(100.0, np.array([[3.0, -2.0]]), np.array([900.0]), np.array([15.0]))
+    ux, uy = np.cos(angle), np.sin(angle)
+    near = field(3.0 + r1 * ux, -2.0 + r1 * uy)
+    far = field(3.0 + (r1 + dr) * ux, -2.0 + (r1 + dr) * uy)
+    assert 100.0 <= far <= near <= 1000.0

@@ -15,7 +15,7 @@ from typing import Literal
 
 import numpy as np
 
-__all__ = ["BandwidthField", "reference_altitude"]
+__all__ = ["BandwidthField", "HotspotField", "reference_altitude"]
 
 
 @dataclass(frozen=True)
@@ -60,6 +60,36 @@ class BandwidthField:
         return (1 - ty) * ((1 - tx) * v[iy, ix] + tx * v[iy, ix + 1]) + ty * (
             (1 - tx) * v[iy + 1, ix] + tx * v[iy + 1, ix + 1]
         )
+
+
+@dataclass(frozen=True)
+class HotspotField:
+    """Bandwidth as a sum of Gaussian hotspots over a base value, Eq. (6.6), kbit/s:
+    b(p) = b_base + sum_j b_j exp(-||p_xy - c_j||^2 / (2 sigma_j^2)).
+
+    centres (H, 2) m; peaks (H,) kbit/s; sigmas (H,) m.
+    """
+
+    base: float
+    centres: np.ndarray
+    peaks: np.ndarray
+    sigmas: np.ndarray
+
+    def __call__(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Bandwidth at points (x, y) m, kbit/s (any common shape)."""
+        x, y = np.asarray(x, dtype=float)[..., None], np.asarray(y, dtype=float)[..., None]
+        c = np.asarray(self.centres, dtype=float)
+        d2 = (x - c[:, 0]) ** 2 + (y - c[:, 1]) ** 2
+        s2 = 2.0 * np.asarray(self.sigmas, dtype=float) ** 2
+        return self.base + np.sum(np.asarray(self.peaks, dtype=float) * np.exp(-d2 / s2), axis=-1)
+
+    def on_grid(self, bounds: tuple[float, float, float, float], cell_m: float) -> BandwidthField:
+        """The field sampled on grid nodes over `bounds` (for plots and the grid-based code)."""
+        xmin, ymin, xmax, ymax = bounds
+        xs = xmin + cell_m * np.arange(int(np.ceil((xmax - xmin) / cell_m)) + 1)
+        ys = ymin + cell_m * np.arange(int(np.ceil((ymax - ymin) / cell_m)) + 1)
+        gx, gy = np.meshgrid(xs, ys)
+        return BandwidthField(self(gx, gy), float(xmin), float(ymin), float(cell_m))
 
 
 def reference_altitude(

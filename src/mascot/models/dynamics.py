@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["DoubleIntegrator", "SingleIntegrator"]
+__all__ = ["DoubleIntegrator", "SingleIntegrator", "VelocityLag"]
 
 
 @dataclass(frozen=True)
@@ -60,3 +60,42 @@ class DoubleIntegrator:
 
         p, v, ts = x[:3], x[3:], self.ts
         return ca.vertcat(p + v * ts + 0.5 * ts * ts * u, v + u * ts)
+
+
+@dataclass(frozen=True)
+class VelocityLag:
+    """The ch. 6 quadrotor model (6.1)-(6.4): x = (p, v), u = velocity command, a first-order
+    lag of the low-level velocity loop, v' = (u - v) / tau, p' = v, discretised by one
+    fourth-order Runge-Kutta step of ts (6.4), as the thesis does.
+
+    x = position m (3) then velocity m/s (3); u = velocity command m/s (3); ts s; tau s.
+    """
+
+    ts: float
+    tau: float
+    n_x: int = 6
+    n_u: int = 3
+
+    def _rk4(self, x, u, f):
+        h = self.ts
+        k1 = f(x, u)
+        k2 = f(x + 0.5 * h * k1, u)
+        k3 = f(x + 0.5 * h * k2, u)
+        k4 = f(x + h * k3, u)
+        return x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+    def step(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        def f(x, u):
+            v = x[..., 3:]
+            return np.concatenate([v, (u - v) / self.tau], axis=-1)
+
+        return self._rk4(np.asarray(x, dtype=float), np.asarray(u, dtype=float), f)
+
+    def step_casadi(self, x, u):
+        import casadi as ca
+
+        def f(x, u):
+            v = x[3:]
+            return ca.vertcat(v, (u - v) / self.tau)
+
+        return self._rk4(x, u, f)

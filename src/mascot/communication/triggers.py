@@ -1,0 +1,84 @@
+"""When an agent broadcasts its plan (thesis Sec. 6.5.3): pure trigger predicates and the
+shared knowledge every agent keeps of the others' last broadcast plans.
+
+A plan is a (H_P, n) array of predicted states x(k_b + 1 | k_b) .. x(k_b + H_P | k_b); its
+first three columns are positions. Each agent keeps the same `SharedKnowledge` of itself that
+its neighbours keep of it (dead reckoning), so it knows what they assume without asking.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "SharedKnowledge",
+    "event_triggered",
+    "forward_shift",
+    "periodic",
+    "time_triggered",
+    "trajectory_deviation",
+]
+
+
+def forward_shift(plan: np.ndarray, k_b: int, k: int) -> np.ndarray:
+    """The plan broadcast at step k_b as assumed at step k >= k_b, Eq. (6.14): rows
+    x(k + 1 | k_b) .. x(k + H_P | k_b), padded past the original horizon by holding the last
+    predicted state."""
+    if k < k_b:
+        raise ValueError(f"step {k} is before the broadcast at step {k_b}")
+    plan = np.asarray(plan)
+    rows = np.minimum(np.arange(k - k_b, k - k_b + len(plan)), len(plan) - 1)
+    return plan[rows]
+
+
+def trajectory_deviation(plan: np.ndarray, assumed: np.ndarray, *, delta: float = 1e-6) -> float:
+    """e_i(k) of Eq. (6.15): the Frobenius norm of the difference of the position columns of
+    the new plan and of the assumed one, over that of the assumed one plus delta."""
+    p_new, p_old = np.asarray(plan)[:, :3], np.asarray(assumed)[:, :3]
+    return float(np.linalg.norm(p_new - p_old) / (np.linalg.norm(p_old) + delta))
+
+
+def time_triggered(k: int, k_b: int | None) -> bool:
+    """The baseline of Sec. 6.5.1: broadcast at every step."""
+    return True
+
+
+def periodic(k: int, k_b: int | None, *, period: int) -> bool:
+    """Broadcast every `period` steps (and at the first step)."""
+    return k_b is None or k - k_b >= period
+
+
+def event_triggered(
+    k: int, k_b: int | None, deviation: float, *, epsilon: float, t_max: int
+) -> bool:
+    """Rule (6.16): broadcast iff e_i(k) > epsilon or k - k_b > T_max (and at the first step).
+
+    epsilon = 0 is read as the time-triggered baseline, as Sec. 6.5.3.2 says it is: a plan
+    that equals the assumed one to the last bit (e = 0) is broadcast too, so the message count
+    equals the baseline's, not only the closed loop.
+    """
+    return k_b is None or epsilon == 0 or deviation > epsilon or k - k_b > t_max
+
+
+class SharedKnowledge:
+    """The last plan each agent broadcast and when (k_b), as every agent stores it, Eq. (6.13)."""
+
+    def __init__(self) -> None:
+        self._plans: dict[int, tuple[int, np.ndarray]] = {}
+
+    def store(self, agent: int, k_b: int, plan: np.ndarray) -> None:
+        """Agent `agent` broadcast `plan` at step k_b (a newer broadcast replaces an older)."""
+        known = self._plans.get(agent)
+        if known is None or k_b >= known[0]:
+            self._plans[agent] = (k_b, np.array(plan, dtype=float))
+
+    def last_broadcast(self, agent: int) -> int | None:
+        known = self._plans.get(agent)
+        return None if known is None else known[0]
+
+    def assumed(self, agent: int, k: int) -> np.ndarray:
+        """Agent `agent`'s trajectory as everyone assumes it at step k, Eq. (6.14)."""
+        if agent not in self._plans:
+            raise KeyError(f"no plan of agent {agent} has been received")
+        k_b, plan = self._plans[agent]
+        return forward_shift(plan, k_b, k)
