@@ -3,10 +3,12 @@
 A control step k runs four phases:
 
 1. measure: the sensors read every agent's measurement from the true states;
-2. exchange: each agent gets the messages that reached it; its posts go to the transport;
-3. decide: ... by being stepped (`Agent.step`) in index order. An agent that returns no
-   command yet is stepped again in another exchange round, with what arrived since, until
-   every agent has decided (`rounds` in the trace says how many rounds each step took);
+2. exchange: every undecided agent is given the messages that reached it (what was posted
+   in the previous round), then stepped (`Agent.step`) in index order; what it posts goes to
+   the transport;
+3. decide: an agent that returns a command is done for this step; one that returns none is
+   stepped again in the next exchange round, until every agent has decided (`rounds` in the
+   trace says how many rounds each step took);
 4. actuate: the plant applies all commands at once.
 
 Nothing here depends on the wall clock or on dict/set order, so a run is deterministic for
