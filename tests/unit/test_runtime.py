@@ -182,3 +182,75 @@ def test_check_agent_passes_an_honest_agent_and_catches_the_dishonest():
 def test_array_fields_may_vary_only_in_their_leading_dimension():
     with pytest.raises(ValueError, match="leading"):
         array(3, None)
+
+
+def test_the_lossy_transport_without_loss_or_delay_is_the_ideal_one():
+    from mascot.runtime.transport import LossyTransport
+
+    ideal = _run([Echo(i) for i in range(3)], seed=4)
+    plant = Plant(SingleIntegrator(0.1), np.array([[0.0, 0, 0], [4.0, 0, 0], [0.0, 4.0, 0]]))
+    ex = LockstepExecutor(
+        [Echo(i) for i in range(3)], plant, lambda k, t, x: list(x.copy()), ts=0.1,
+        transport=LossyTransport(),
+    )  # fmt: skip
+    lossless = ex.run(20, seed=4)
+    np.testing.assert_array_equal(lossless.states, ideal.states)
+    np.testing.assert_array_equal(lossless.bytes_sent, ideal.bytes_sent)
+
+
+class Stamps(Echo):
+    """Records the stamps of what it hears at each step's first call."""
+
+    def reset(self, seed):
+        super().reset(seed)
+        self.heard = []
+
+    def step(self, t, measurement, inbox):
+        if t != self._t:
+            self.heard.append((int(round(t / 0.1)), sorted(m.stamp for m in inbox)))
+        return super().step(t, measurement, inbox)
+
+
+def _lossy_run(loss, delay, seed=0, steps=400):
+    from mascot.runtime.transport import LossyTransport
+
+    agents = [Stamps(i) for i in range(3)]
+    transport = LossyTransport(loss=loss, delay_steps=delay)
+    x0 = np.array([[0.0, 0, 0], [4.0, 0, 0], [0.0, 4.0, 0]])
+    ex = LockstepExecutor(
+        agents, Plant(SingleIntegrator(0.1), x0), lambda k, t, x: list(x.copy()), ts=0.1,
+        transport=transport,
+    )  # fmt: skip
+    trace = ex.run(steps, seed=seed)
+    return agents, transport, trace
+
+
+def test_a_delay_in_steps_delivers_each_message_that_many_steps_late():
+    agents, transport, _ = _lossy_run(0.0, 2, steps=10)
+    for k, stamps in agents[0].heard:
+        # what was posted in step k - 2 (by the two others), nothing newer
+        assert stamps == ([k - 2, k - 2] if k >= 2 else [])
+    assert transport.lost.sum() == 0
+
+
+def test_losses_are_seeded_and_have_the_asked_rate():
+    _, t1, a = _lossy_run(0.2, 0, seed=7)
+    _, t2, b = _lossy_run(0.2, 0, seed=7)
+    np.testing.assert_array_equal(a.states, b.states)  # the same copies lost
+    copies = 400 * 3 * 2  # steps x senders x recipients
+    lost = int(t1.lost.sum())
+    assert lost + int(t1.delivered.sum()) == copies
+    # binomial(2400, 0.2): mean 480, sd 19.6; 5 sd either side
+    assert abs(lost - 480) < 5 * 19.6
+    assert t1.bytes_sent.tolist() == a.bytes_sent.tolist()  # senders pay for lost copies too
+    _, none, _ = _lossy_run(1.0, 0, steps=5)
+    assert none.delivered.sum() == 0
+
+
+def test_lossy_transport_refuses_impossible_settings():
+    from mascot.runtime.transport import LossyTransport
+
+    with pytest.raises(ValueError, match="loss"):
+        LossyTransport(loss=1.5)
+    with pytest.raises(ValueError, match="delay_steps"):
+        LossyTransport(delay_steps=-1)

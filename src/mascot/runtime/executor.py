@@ -123,6 +123,7 @@ class LockstepExecutor:
         for k in range(max_steps):
             t = k * ts
             measurements = self.sense(k, t, self.plant.state)
+            transport.tick(k)
             command: list[np.ndarray | None] = [None] * n
             info: list[dict[str, Any]] = [{}] * n
             waiting = list(range(n))

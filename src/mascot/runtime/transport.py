@@ -1,8 +1,10 @@
-"""How messages get from one agent to others: the `Transport` interface and the ideal one.
+"""How messages get from one agent to others: the `Transport` interface, the ideal transport
+and a lossy, delayed one.
 
-The executor hands every message an agent posts to `send` and asks `deliver` for an agent's
-inbox each time it steps that agent. Loss, delay, reordering and a real middleware (Zenoh)
-are other implementations of the same two calls; the executor never special-cases them.
+The executor tells the transport each control step (`tick`), hands every message an agent
+posts to `send` and asks `deliver` for an agent's inbox each time it steps that agent. Loss,
+delay and a real middleware (Zenoh) are implementations of the same calls; the executor never
+special-cases them.
 
 Traffic is counted where it is sent: one message and `nbytes` bytes per `send`, whatever the
 number of recipients (a broadcast on a shared radio channel costs its size once).
@@ -17,7 +19,7 @@ import numpy as np
 
 from mascot.runtime.messages import Message
 
-__all__ = ["IdealTransport", "Transport"]
+__all__ = ["IdealTransport", "LossyTransport", "Transport"]
 
 
 class Transport(Protocol):
@@ -25,6 +27,9 @@ class Transport(Protocol):
 
     def reset(self, n_agents: int, seed: int | None = None) -> None:
         """Forget every pending message and zero the counters."""
+
+    def tick(self, k: int) -> None:
+        """Control step k begins (what a delay in steps counts from)."""
 
     def send(self, message: Message, to: Sequence[int] | None) -> None:
         """Post `message` from `message.sender` to `to` (None: every other agent)."""
@@ -54,6 +59,9 @@ class IdealTransport:
         self._messages = np.zeros(n_agents, dtype=np.int64)
         self._bytes = np.zeros(n_agents, dtype=np.int64)
 
+    def tick(self, k: int) -> None:
+        pass
+
     def send(self, message: Message, to: Sequence[int] | None) -> None:
         sender = message.sender
         self._messages[sender] += 1
@@ -69,6 +77,64 @@ class IdealTransport:
             return []
         self._inboxes[agent] = []
         return inbox
+
+    @property
+    def messages_sent(self) -> np.ndarray:
+        return self._messages.copy()
+
+    @property
+    def bytes_sent(self) -> np.ndarray:
+        return self._bytes.copy()
+
+
+class LossyTransport:
+    """Each copy of a message (one per recipient) is lost with probability `loss`, drawn
+    independently from the run's seed; one that gets through arrives `delay_steps` control
+    steps after it was sent (0: in the next exchange round, as with the ideal transport), in
+    the order it was sent. The sender pays for every message it sends, lost or not;
+    `delivered` and `lost` count the copies."""
+
+    def __init__(self, *, loss: float = 0.0, delay_steps: int = 0) -> None:
+        if not 0.0 <= loss <= 1.0:
+            raise ValueError(f"loss must be in [0, 1], got {loss}")
+        if delay_steps < 0:
+            raise ValueError(f"delay_steps must be >= 0, got {delay_steps}")
+        self.loss = loss
+        self.delay_steps = delay_steps
+        self.reset(0)
+
+    def reset(self, n_agents: int, seed: int | None = None) -> None:
+        self._n = n_agents
+        self._rng = np.random.default_rng(seed)
+        self._k = 0
+        self._pending: list[list[tuple[int, Message]]] = [[] for _ in range(n_agents)]
+        self._messages = np.zeros(n_agents, dtype=np.int64)
+        self._bytes = np.zeros(n_agents, dtype=np.int64)
+        self.delivered = np.zeros(n_agents, dtype=np.int64)  # copies received, per recipient
+        self.lost = np.zeros(n_agents, dtype=np.int64)  # copies lost, per recipient
+
+    def tick(self, k: int) -> None:
+        self._k = k
+
+    def send(self, message: Message, to: Sequence[int] | None) -> None:
+        sender = message.sender
+        self._messages[sender] += 1
+        self._bytes[sender] += message.nbytes
+        targets = [j for j in (range(self._n) if to is None else to) if j != sender]
+        kept = self._rng.random(len(targets)) >= self.loss
+        for j, ok in zip(targets, kept, strict=True):
+            if ok:
+                self._pending[j].append((self._k + self.delay_steps, message))
+            else:
+                self.lost[j] += 1
+
+    def deliver(self, agent: int) -> list[Message]:
+        pending = self._pending[agent]
+        due = [m for when, m in pending if when <= self._k]
+        if due:
+            self._pending[agent] = [(when, m) for when, m in pending if when > self._k]
+            self.delivered[agent] += len(due)
+        return due
 
     @property
     def messages_sent(self) -> np.ndarray:
