@@ -92,12 +92,12 @@ def _replay(agent: Agent, calls: list[Call], seed: int) -> list[tuple]:
 def check_agent(make_agent: Callable[[], Agent], calls: list[Call], *, seed: int) -> None:
     """An agent is a function of its measurements and inbox alone.
 
-    `calls` are an agent's recorded `step` calls from a run of the executor with `seed`
-    (`LockstepExecutor.run(record_calls=...)`; the agent was reset with the seed's child for
-    its index, which is what `seed` must be here). Two fresh agents from `make_agent`, stepped
-    on the recorded measurements and inboxes alone (no plant, no executor, no other agent),
-    must give the recorded commands and outboxes bit for bit, and every message they post
-    must be a registered type whose encoding has `nbytes` bytes and round-trips.
+    `calls` are an agent's recorded `step` calls (`LockstepExecutor.run(record_calls=...)`)
+    and `seed` the one it was reset with (`mascot.seeds.child_seeds(run_seed, N)[index]`).
+    Two fresh agents from `make_agent`, stepped on the recorded measurements and inboxes alone
+    (no plant, no executor, no other agent), must give the recorded commands and outboxes bit
+    for bit, and every message they post must be a registered type whose encoding has
+    `nbytes` bytes and round-trips.
     """
     assert calls, "no recorded calls to replay"
     first = _replay(make_agent(), calls, seed)

@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mascot.runtime.executor import agent_seeds
 from mascot.scenarios.loading import load_scenario
 from mascot.scenarios.registry import EXPERIMENTS_DIR
+from mascot.seeds import child_seeds
 from mascot.systems.grid.build import build_grid_mission
 from mascot.systems.path_nmpc.build import build_swarm_mission
 from mascot.testing import check_agent
@@ -60,7 +60,7 @@ def test_every_agent_passes_the_conformance_check(system):
     n = len(mission.agents)
     result, trace = mission.run_with_trace(record_calls=range(n))
     assert len(result.time) > 2 and trace.messages_sent.min() > 0
-    seeds = agent_seeds(0, n)
+    seeds = child_seeds(0, n)
     for i in range(n):
         check_agent(lambda i=i: make().agents[i], trace.calls[i], seed=seeds[i])
 

@@ -23,6 +23,7 @@ def test_top_level_all_is_exact():
         "apps",
         "studies",
         "runtime",
+        "seeds",
         "systems",
         "testing",
     }

@@ -10,11 +10,12 @@ from hypothesis import strategies as st
 
 from mascot.models.dynamics import SingleIntegrator
 from mascot.runtime.agent import Post, StepOutput
-from mascot.runtime.executor import MAX_ROUNDS, LockstepExecutor, agent_seeds
+from mascot.runtime.executor import MAX_ROUNDS, LockstepExecutor
 from mascot.runtime.messages import MESSAGE_TYPES, Message, array, decode, message
 from mascot.runtime.plant import Plant
 from mascot.runtime.records import PlanMsg, ReferenceMsg, RiskMsg, StateMsg, SwarmStateMsg
 from mascot.runtime.transport import IdealTransport
+from mascot.seeds import child_seeds
 from mascot.testing import check_agent
 
 floats = st.floats(allow_nan=True, allow_infinity=True, width=64)
@@ -144,7 +145,7 @@ def test_the_stop_rule_ends_the_run_after_its_step():
 
 def test_check_agent_passes_an_honest_agent_and_catches_the_dishonest():
     trace = _run([Echo(i) for i in range(3)], record_calls=[2])
-    seed = agent_seeds(0, 3)[2]
+    seed = child_seeds(0, 3)[2]
     check_agent(lambda: Echo(2), trace.calls[2], seed=seed)
     with pytest.raises(AssertionError, match="depends on something"):
         check_agent(lambda: Echo(2), trace.calls[2], seed=seed + 1)  # not the run's seed

@@ -19,11 +19,12 @@ from mascot.apps import pipeline
 from mascot.errors import ConfigError
 from mascot.scenarios.loading import load_scenario, parse_scenario
 from mascot.scenarios.registry import EXPERIMENTS_DIR
+from mascot.seeds import child_seeds
 from mascot.studies import engine
 from mascot.studies.aggregate import Stat, aggregate, csv_text, numeric_scalars
 from mascot.studies.engine import Tally, run_plan
 from mascot.studies.executors import open_executor
-from mascot.studies.plan import RunSpec, child_seeds, product_points
+from mascot.studies.plan import RunSpec, product_points
 
 DAY = EXPERIMENTS_DIR / "ch8_example1_day.toml"
 SHORT = ["simulation.duration_s=600", "output.plots=false"]

@@ -23,7 +23,6 @@ from mascot.systems.registry import SYSTEMS
 __all__ = [
     "RUNNERS",
     "RunOutput",
-    "Runner",
     "read_run",
     "run_scenario",
     "scenario_sha256",

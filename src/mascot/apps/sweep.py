@@ -25,9 +25,10 @@ from mascot.errors import ConfigError
 from mascot.scenarios.loading import apply_overrides, parse_scenario, read_toml, validate
 from mascot.scenarios.registry import named_scenarios
 from mascot.scenarios.sweep_schema import SweepFile
+from mascot.seeds import child_seeds
 from mascot.studies.aggregate import PointStats, aggregate, csv_text, flatten
 from mascot.studies.engine import Tally, run_plan, write_atomic
-from mascot.studies.plan import RunSpec, child_seeds, product_points
+from mascot.studies.plan import RunSpec, product_points
 
 __all__ = ["Sweep", "SweepResult", "is_sweep", "load_sweep", "point_name", "run_sweep"]
 

@@ -27,8 +27,9 @@ from mascot.runtime.agent import Agent
 from mascot.runtime.messages import Message
 from mascot.runtime.plant import Plant, Sensors
 from mascot.runtime.transport import IdealTransport, Transport
+from mascot.seeds import child_seeds
 
-__all__ = ["Call", "ExecutorTrace", "LockstepExecutor", "agent_seeds"]
+__all__ = ["Call", "ExecutorTrace", "LockstepExecutor"]
 
 # Rounds after which a step that still has undecided agents is a protocol error.
 MAX_ROUNDS = 16
@@ -36,11 +37,6 @@ MAX_ROUNDS = 16
 ProgressCallback = Callable[[float, float], None]
 # stop(k, states after step k, infos of step k) -> end the run after this step
 StopRule = Callable[[int, np.ndarray, list[dict[str, Any]]], bool]
-
-
-def agent_seeds(seed: int, n_agents: int) -> list[int]:
-    """The seed each agent is reset with: its own child of `SeedSequence(seed)`."""
-    return [int(s.generate_state(1)[0]) for s in np.random.SeedSequence(seed).spawn(n_agents)]
 
 
 class Call(NamedTuple):
@@ -110,7 +106,7 @@ class LockstepExecutor:
         `progress(t, horizon)` is called every simulated second (horizon: max_steps * ts).
         """
         n, ts = len(self.agents), self.ts
-        for agent, s in zip(self.agents, agent_seeds(seed, n), strict=True):
+        for agent, s in zip(self.agents, child_seeds(seed, n), strict=True):
             agent.reset(s)
         self.plant.reset()
         transport = self.transport

@@ -46,7 +46,28 @@ class Transport(Protocol):
         """(N,) int, bytes each agent has sent."""
 
 
-class IdealTransport:
+class _Counted:
+    """The traffic counters every transport keeps: what each sender has sent."""
+
+    def _reset_counts(self, n_agents: int) -> None:
+        self._n = n_agents
+        self._messages = np.zeros(n_agents, dtype=np.int64)
+        self._bytes = np.zeros(n_agents, dtype=np.int64)
+
+    def _count(self, message: Message) -> None:
+        self._messages[message.sender] += 1
+        self._bytes[message.sender] += message.nbytes
+
+    @property
+    def messages_sent(self) -> np.ndarray:
+        return self._messages.copy()
+
+    @property
+    def bytes_sent(self) -> np.ndarray:
+        return self._bytes.copy()
+
+
+class IdealTransport(_Counted):
     """Every message reaches every recipient, unchanged, before the recipient's next step call
     (the next exchange round), in the order it was sent."""
 
@@ -54,18 +75,15 @@ class IdealTransport:
         self.reset(0)
 
     def reset(self, n_agents: int, seed: int | None = None) -> None:
-        self._n = n_agents
+        self._reset_counts(n_agents)
         self._inboxes: list[list[Message]] = [[] for _ in range(n_agents)]
-        self._messages = np.zeros(n_agents, dtype=np.int64)
-        self._bytes = np.zeros(n_agents, dtype=np.int64)
 
     def tick(self, k: int) -> None:
         pass
 
     def send(self, message: Message, to: Sequence[int] | None) -> None:
+        self._count(message)
         sender = message.sender
-        self._messages[sender] += 1
-        self._bytes[sender] += message.nbytes
         targets = range(self._n) if to is None else to
         for j in targets:
             if j != sender:
@@ -78,16 +96,8 @@ class IdealTransport:
         self._inboxes[agent] = []
         return inbox
 
-    @property
-    def messages_sent(self) -> np.ndarray:
-        return self._messages.copy()
 
-    @property
-    def bytes_sent(self) -> np.ndarray:
-        return self._bytes.copy()
-
-
-class LossyTransport:
+class LossyTransport(_Counted):
     """Each copy of a message (one per recipient) is lost with probability `loss`, drawn
     independently from the run's seed; one that gets through arrives `delay_steps` control
     steps after it was sent (0: in the next exchange round, as with the ideal transport), in
@@ -104,12 +114,10 @@ class LossyTransport:
         self.reset(0)
 
     def reset(self, n_agents: int, seed: int | None = None) -> None:
-        self._n = n_agents
+        self._reset_counts(n_agents)
         self._rng = np.random.default_rng(seed)
         self._k = 0
         self._pending: list[list[tuple[int, Message]]] = [[] for _ in range(n_agents)]
-        self._messages = np.zeros(n_agents, dtype=np.int64)
-        self._bytes = np.zeros(n_agents, dtype=np.int64)
         self.delivered = np.zeros(n_agents, dtype=np.int64)  # copies received, per recipient
         self.lost = np.zeros(n_agents, dtype=np.int64)  # copies lost, per recipient
 
@@ -117,9 +125,8 @@ class LossyTransport:
         self._k = k
 
     def send(self, message: Message, to: Sequence[int] | None) -> None:
+        self._count(message)
         sender = message.sender
-        self._messages[sender] += 1
-        self._bytes[sender] += message.nbytes
         targets = [j for j in (range(self._n) if to is None else to) if j != sender]
         kept = self._rng.random(len(targets)) >= self.loss
         for j, ok in zip(targets, kept, strict=True):
@@ -135,11 +142,3 @@ class LossyTransport:
             self._pending[agent] = [(when, m) for when, m in pending if when > self._k]
             self.delivered[agent] += len(due)
         return due
-
-    @property
-    def messages_sent(self) -> np.ndarray:
-        return self._messages.copy()
-
-    @property
-    def bytes_sent(self) -> np.ndarray:
-        return self._bytes.copy()

@@ -17,10 +17,9 @@ from pathlib import Path
 from typing import Any
 
 import tomli_w
-from numpy.random import SeedSequence
 from pydantic import BaseModel
 
-__all__ = ["DATA_FILE_KEYS", "RunSpec", "child_seeds", "product_points"]
+__all__ = ["DATA_FILE_KEYS", "RunSpec", "product_points"]
 
 # Scenario keys that name a data file the run reads (a CSV profile). A spec carries the
 # file's contents, so a remote worker that has no such path can still run it.
@@ -84,12 +83,6 @@ class RunSpec:
             path.write_text(text, encoding="utf-8")
             data = _with(data, key, str(path))
         return data
-
-
-def child_seeds(root: int, n: int) -> list[int]:
-    """`n` independent seeds spawned from `SeedSequence(root)` (32-bit, so a TOML integer and
-    a valid scenario `seed`); the same root always gives the same seeds."""
-    return [int(child.generate_state(1)[0]) for child in SeedSequence(root).spawn(n)]
 
 
 def product_points(vary: dict[str, list[Any]]) -> list[dict[str, Any]]:

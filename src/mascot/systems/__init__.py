@@ -14,7 +14,7 @@ from pathlib import Path
 
 from pydantic import BaseModel
 
-__all__ = ["ProgressCallback", "Runner", "System"]
+__all__ = ["ProgressCallback", "Runner", "System", "animate_swarm"]
 
 ProgressCallback = Callable[[float, float], None]
 
@@ -53,3 +53,11 @@ class System:
         fields = self.schema.model_fields
         strategy = fields["strategy"].default if "strategy" in fields else None
         return fields["kind"].default, strategy
+
+
+def animate_swarm(result, folder: Path) -> None:
+    """The top-view GIF of a swarm mission, `Runner.animate` of both swarm systems (matplotlib
+    imported only when asked for)."""
+    from mascot.plots.animation import save_mission_gif
+
+    save_mission_gif(result, folder / "mission.gif")

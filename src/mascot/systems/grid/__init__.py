@@ -4,10 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mascot.systems import ProgressCallback, Runner, System
+from mascot.systems import ProgressCallback, Runner, System, animate_swarm
 from mascot.systems.grid.result import GridResult
 from mascot.systems.grid.schema import SwarmGridScenario
-from mascot.systems.path_nmpc import animate_swarm
 
 __all__ = ["SYSTEM"]
 

@@ -112,11 +112,9 @@ class GridMission:
         rendezvous = self._rendezvous()
         start_xy = self.grid_at_start() if rendezvous is None else rendezvous.lines.starts
         x0 = np.column_stack([start_xy, np.full(n, self.z0), np.zeros((n, 3))])
-        measured: list[np.ndarray] = []
 
         def sense(k: int, t: float, states: np.ndarray) -> list[GridMeasurement]:
             b = self.field(states[:, 0], states[:, 1])
-            measured.append(b)
             return [
                 GridMeasurement(s[:3], s[3:], float(bi)) for s, bi in zip(states, b, strict=True)
             ]
@@ -141,7 +139,6 @@ class GridMission:
             record_calls=record_calls,
         )
         states = trace.states
-        measured.append(self.field(states[-1, :, 0], states[-1, :, 1]))
         leader = trace.agent_info[0]
         mission = leader["mission_step"] >= 0
         last_ref = leader["reference"][-1, :2] if len(mission) else self.path.point(0.0)
@@ -151,7 +148,7 @@ class GridMission:
             velocities=states[:, :, 3:],
             inputs=trace.commands,
             references=trace.info["reference"].reshape(-1, n, 3),
-            bandwidth=np.array(measured),
+            bandwidth=self.field(states[..., 0], states[..., 1]),  # what each agent measured
             path_ref=np.vstack([leader["carrot"].reshape(-1, 2), last_ref]),
             cells=self.layout.cells.copy(),
             path_xy=self.path.xy[np.linspace(0, len(self.path.xy) - 1, 1000).astype(int)],

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mascot.systems import ProgressCallback, Runner, System
+from mascot.systems import ProgressCallback, Runner, System, animate_swarm
 from mascot.systems.path_nmpc.result import SwarmResult
 from mascot.systems.path_nmpc.schema import SwarmPathScenario
 
@@ -30,13 +30,6 @@ def _plot(sc: SwarmPathScenario, result, folder: Path) -> None:
     from mascot.systems.path_nmpc.plots import save_swarm_plots
 
     save_swarm_plots(result, folder, covered=covered_region(result))
-
-
-def animate_swarm(result, folder: Path) -> None:
-    """The top-view GIF of a swarm mission (both swarm systems)."""
-    from mascot.plots.animation import save_mission_gif
-
-    save_mission_gif(result, folder / "mission.gif")
 
 
 SYSTEM = System(

@@ -46,19 +46,6 @@ class SwarmMission:
     area_bounds: tuple[float, float, float, float]
     goal_tolerance: float = 1.0  # m, leader distance to the path's end that completes it
 
-    def executor(self, transport: Transport | None = None) -> tuple[LockstepExecutor, list]:
-        """The executor of this mission and the list its sensors append bandwidths to."""
-        measured: list[np.ndarray] = []
-
-        def sense(k: int, t: float, states: np.ndarray) -> list[Measurement]:
-            b = self.field(states[:, 0], states[:, 1])
-            measured.append(b)
-            return [Measurement(states[i], float(b[i])) for i in range(len(states))]
-
-        plant = Plant(self.model, self.initial_positions)
-        run = LockstepExecutor(self.agents, plant, sense, ts=self.model.ts, transport=transport)
-        return run, measured
-
     def run(self, progress: ProgressCallback | None = None) -> SwarmResult:
         """Simulate until the leader reaches the path's end or `max_time`; return the trace.
 
@@ -74,7 +61,15 @@ class SwarmMission:
         record_calls: tuple[int, ...] = (),
     ) -> tuple[SwarmResult, ExecutorTrace]:
         """`run`, also returning the executor's trace (with the calls of `record_calls`)."""
-        executor, measured = self.executor(transport)
+
+        def sense(k: int, t: float, states: np.ndarray) -> list[Measurement]:
+            b = self.field(states[:, 0], states[:, 1])
+            return [Measurement(states[i], float(b[i])) for i in range(len(states))]
+
+        plant = Plant(self.model, self.initial_positions)
+        executor = LockstepExecutor(
+            self.agents, plant, sense, ts=self.model.ts, transport=transport
+        )
         end = self.path.end
 
         def stop(k: int, states: np.ndarray, info: list[dict]) -> bool:
@@ -83,11 +78,12 @@ class SwarmMission:
 
         steps = int(round(self.max_time / self.model.ts))
         trace = executor.run(steps, stop=stop, progress=progress, record_calls=record_calls)
-        measured.append(self.field(trace.states[-1, :, 0], trace.states[-1, :, 1]))
-        return self._result(trace, np.array(measured)), trace
+        return self._result(trace), trace
 
-    def _result(self, trace: ExecutorTrace, bandwidth: np.ndarray) -> SwarmResult:
+    def _result(self, trace: ExecutorTrace) -> SwarmResult:
         n, t_count = len(self.agents), len(trace.states)
+        # What each agent measured at each sample: the field at its recorded position.
+        bandwidth = self.field(trace.states[..., 0], trace.states[..., 1])
         empty = np.zeros((0, n))
         info = {k: trace.info.get(k, empty) for k in ("recovery", "solve_ms")}
         info |= {
