@@ -11,7 +11,9 @@ norm costs produce) and asks `make_solver(problem, backend)` for a solver. Backe
 
 - ``"rti"`` (default): one Gauss-Newton SQP real-time iteration per sample (the SQP-RTI scheme
   the thesis' later chapters ran with acados): linearise r and g at the warm start with CasADi,
-  solve one dense convex QP with piqp. No compiler needed.
+  solve one dense convex QP with piqp (interior point) or DAQP (dual active set, the faster
+  one for the ch. 6 problems: 0.22 ms against 0.75 ms for 67 variables and 160 rows). No
+  compiler needed.
 - ``"exact"``: the same NLP solved to convergence with IPOPT (bundled with CasADi), the
   reference for tests and studies (the thesis solved ch. 4 with MATLAB's converged NMPC).
 
@@ -25,7 +27,8 @@ from typing import Literal, Protocol
 
 import casadi as ca
 import numpy as np
-import piqp
+
+from mascot.controllers import qp as qp_solvers
 
 __all__ = [
     "Backend",
@@ -89,17 +92,16 @@ class NmpcSolver(Protocol):
 
 
 class RtiSolver:
-    """Gauss-Newton SQP real-time iteration: one QP per call, solved by piqp (dense).
+    """Gauss-Newton SQP real-time iteration: one dense QP per call (`qp`: piqp or daqp).
 
     At the warm start w0 the QP is
         min 1/2 w'(J'J) w + (J'(r0 - J w0) + q)' w   s.t.  lbg - g0 + G w0 <= G w <= ubg - ...
     i.e. the Gauss-Newton model of the cost and the linearised constraints, written in w itself
     so the QP solution is the next iterate. The condensed problems here have tens of variables,
-    for which piqp's dense backend is faster than its sparse one. Infinite bounds are passed to
-    piqp as they are (it drops them; a large finite stand-in made it report infeasibility).
+    for which dense QP solvers are faster than sparse ones.
     """
 
-    def __init__(self, problem: NlpProblem) -> None:
+    def __init__(self, problem: NlpProblem, *, qp: qp_solvers.QpName = "piqp") -> None:
         w, p, r = problem.w, problem.p, problem.residuals
         jac_r = ca.jacobian(r, w)
         jac_g = ca.jacobian(problem.g, w)
@@ -133,34 +135,19 @@ class RtiSolver:
             flat = np.zeros(rows * cols)
             self._buffer.set_res(j, memoryview(flat))
             self._out.append(flat.reshape((rows, cols), order="F"))
-        self._qp = piqp.DenseSolver()
-        self._qp.settings.verbose = False
-        self._qp.settings.compute_timings = False
-        self._ready = False
+        self._qp = qp_solvers.make_qp(qp)
 
     def solve(self, w0: np.ndarray, p: np.ndarray) -> SolveResult:
         self._w0[:] = w0
         self._p[:] = p
         self._evaluate()
         hess, grad, jac, lo, hi, lbw, ubw = self._out
-        args = {
-            "P": hess,
-            "c": grad.ravel(),
-            "G": jac,
-            "h_l": lo.ravel(),
-            "h_u": hi.ravel(),
-            "x_l": lbw.ravel(),
-            "x_u": ubw.ravel(),
-        }
-        if self._ready:
-            self._qp.update(**args)
-        else:
-            self._qp.setup(A=None, b=None, **args)
-            self._ready = True
-        status = self._qp.solve()
-        ok = status == piqp.PIQP_SOLVED
-        w = np.array(self._qp.result.x, dtype=float) if ok else np.asarray(w0, dtype=float)
-        return SolveResult(w=w, success=ok, status=str(status))
+        x, status = self._qp.solve(
+            hess, grad.ravel(), jac, lo.ravel(), hi.ravel(), lbw.ravel(), ubw.ravel()
+        )
+        if x is None:
+            return SolveResult(w=np.asarray(w0, dtype=float), success=False, status=status)
+        return SolveResult(w=x, success=True, status=status)
 
 
 class ExactSolver:
@@ -200,10 +187,13 @@ class ExactSolver:
         return SolveResult(w=w, success=ok, status=str(stats["return_status"]))
 
 
-def make_solver(problem: NlpProblem, backend: Backend = "rti") -> NmpcSolver:
-    """Build the solver of `backend` for `problem` (the scenario key ``nmpc.backend``)."""
+def make_solver(
+    problem: NlpProblem, backend: Backend = "rti", *, qp: qp_solvers.QpName = "piqp"
+) -> NmpcSolver:
+    """Build the solver of `backend` for `problem` (the scenario key ``nmpc.backend``); `qp`
+    is the RTI's QP solver."""
     if backend == "rti":
-        return RtiSolver(problem)
+        return RtiSolver(problem, qp=qp)
     if backend == "exact":
         return ExactSolver(problem)
     raise ValueError(f"unknown NMPC backend {backend!r}; allowed: 'rti', 'exact'")
