@@ -20,22 +20,42 @@ __all__ = [
 ]
 
 
-def forward_shift(plan: np.ndarray, k_b: int, k: int) -> np.ndarray:
+def forward_shift(plan: np.ndarray, k_b: int, k: int, *, ts: float | None = None) -> np.ndarray:
     """The plan broadcast at step k_b as assumed at step k >= k_b, Eq. (6.14): rows
     x(k + 1 | k_b) .. x(k + H_P | k_b), padded past the original horizon by holding the last
-    predicted state."""
+    predicted state (as the thesis does), or, given the sample time `ts`, by extrapolating the
+    last predicted position with the last predicted velocity (columns 3:6; dead reckoning)."""
     if k < k_b:
         raise ValueError(f"step {k} is before the broadcast at step {k_b}")
     plan = np.asarray(plan)
-    rows = np.minimum(np.arange(k - k_b, k - k_b + len(plan)), len(plan) - 1)
-    return plan[rows]
+    rows = np.arange(k - k_b, k - k_b + len(plan))
+    last = len(plan) - 1
+    shifted = plan[np.minimum(rows, last)]
+    if ts is not None and rows[-1] > last:
+        beyond = np.maximum(rows - last, 0)[:, None] * ts
+        shifted = shifted.copy()
+        shifted[:, :3] += beyond * plan[last, 3:6]
+    return shifted
 
 
-def trajectory_deviation(plan: np.ndarray, assumed: np.ndarray, *, delta: float = 1e-6) -> float:
+def trajectory_deviation(
+    plan: np.ndarray,
+    assumed: np.ndarray,
+    *,
+    delta: float = 1e-6,
+    origin: np.ndarray | None = None,
+) -> float:
     """e_i(k) of Eq. (6.15): the Frobenius norm of the difference of the position columns of
-    the new plan and of the assumed one, over that of the assumed one plus delta."""
+    the new plan and of the assumed one, over that of the assumed one plus delta.
+
+    (6.15) normalises by the assumed positions themselves, so e depends on where the frame's
+    origin is: the same deviation counts less far from it. `origin` (3,) m, if given, is
+    subtracted from the assumed positions in the normaliser (the numerator does not depend on
+    it): with the agent's own position, e is the deviation relative to how far its plan moves.
+    """
     p_new, p_old = np.asarray(plan)[:, :3], np.asarray(assumed)[:, :3]
-    return float(np.linalg.norm(p_new - p_old) / (np.linalg.norm(p_old) + delta))
+    scale = p_old if origin is None else p_old - np.asarray(origin)[:3]
+    return float(np.linalg.norm(p_new - p_old) / (np.linalg.norm(scale) + delta))
 
 
 def time_triggered(k: int, k_b: int | None) -> bool:
@@ -61,10 +81,12 @@ def event_triggered(
 
 
 class SharedKnowledge:
-    """The last plan each agent broadcast and when (k_b), as every agent stores it, Eq. (6.13)."""
+    """The last plan each agent broadcast and when (k_b), as every agent stores it, Eq. (6.13);
+    `ts` given: plans are padded by dead reckoning (see `forward_shift`)."""
 
-    def __init__(self) -> None:
+    def __init__(self, *, ts: float | None = None) -> None:
         self._plans: dict[int, tuple[int, np.ndarray]] = {}
+        self._ts = ts
 
     def store(self, agent: int, k_b: int, plan: np.ndarray) -> None:
         """Agent `agent` broadcast `plan` at step k_b (a newer broadcast replaces an older)."""
@@ -81,4 +103,4 @@ class SharedKnowledge:
         if agent not in self._plans:
             raise KeyError(f"no plan of agent {agent} has been received")
         k_b, plan = self._plans[agent]
-        return forward_shift(plan, k_b, k)
+        return forward_shift(plan, k_b, k, ts=self._ts)

@@ -1,9 +1,9 @@
 """The local NMPC of one drone of the event-triggered DMPC swarm, thesis Sec. 6.5, in stage form.
 
-Problem (6.7): the velocity-lag quadrotor (6.1)-(6.4), |u|_inf <= v_max (6.7d), altitude
-bounds (6.7e), soft pairwise collision constraints against each neighbour's assumed trajectory
-||p_l - p_j,l||^2 >= d_min^2 - s (6.12) with an L1 + L2 slack penalty, and one of two nonlinear
-least-squares costs (6.9):
+Problem (6.7): the velocity-lag quadrotor (6.1)-(6.4), |u|_inf <= v_max (6.7d), the altitude
+band (6.7e) (soft, heavily penalised), soft pairwise collision constraints against each
+neighbour's assumed trajectory ||p_l - p_j,l||^2 >= d_min^2 - s (6.12) with an L1 + L2 slack
+penalty, and one of two nonlinear least-squares costs (6.9):
 
 - standard (experiments B, C), residual (6.8): y = [p - p_ref, v, u, Delta u] (12), weights
   diag(Q_p, Q_v, R, S); terminal [p - p_ref, v] weighted gamma_e diag(Q_p, Q_v);
@@ -40,6 +40,8 @@ __all__ = ["FAR_M", "DmpcSettings", "StageParams", "dmpc_ocp"]
 
 # Where an absent neighbour is put: farther than any mission reaches, so (6.12) is inactive.
 FAR_M = 1.0e4
+# Slack penalty of the altitude band (6.7e), per m and per m^2: 100 times the tracking weights.
+ALTITUDE_PENALTY = 1.0e4
 
 
 @dataclass(frozen=True)
@@ -140,7 +142,11 @@ def dmpc_ocp(cfg: DmpcSettings) -> StageOcp:
         ca.sumsqr(pos - p[layout.HEAD + 3 * j : layout.HEAD + 3 * j + 3]) - d_min2
         for j in range(cfg.neighbours)
     ]
-    n_h = cfg.neighbours
+    # (6.7e) as two soft rows: the QP stays feasible from any state (a plant that leaves the
+    # band, a start outside it), and the penalty makes violating it cost more than any tracking.
+    h += [pos[2] - cfg.z_min, cfg.z_max - pos[2]]
+    penalty_l1 = [cfg.collision_l1] * cfg.neighbours + [ALTITUDE_PENALTY] * 2
+    penalty_l2 = [cfg.collision_l2] * cfg.neighbours + [ALTITUDE_PENALTY] * 2
     v = np.full(3, cfg.v_max)
     return StageOcp(
         x=x,
@@ -151,13 +157,13 @@ def dmpc_ocp(cfg: DmpcSettings) -> StageOcp:
         w=np.array(w, dtype=float),
         y_e=tracking,
         w_e=cfg.gamma_e * np.array(w_track, dtype=float),
-        h=ca.vertcat(*h) if h else ca.SX(0, 1),
-        z1=np.full(n_h, cfg.collision_l1),
-        z2=np.full(n_h, cfg.collision_l2),
+        h=ca.vertcat(*h),
+        z1=np.array(penalty_l1),
+        z2=np.array(penalty_l2),
         lbu=-v,
         ubu=v,
-        idxbx=(2,),
-        lbx=np.array([cfg.z_min]),
-        ubx=np.array([cfg.z_max]),
+        idxbx=(),
+        lbx=np.zeros(0),
+        ubx=np.zeros(0),
         horizon=cfg.horizon,
     )

@@ -16,12 +16,13 @@ the stage parameter, one value per stage l = 0..H (references, neighbours' assum
 
 `condense` derives from it the single-shooting `NlpProblem` of `mascot.controllers.nmpc`
 (variables: the inputs, and the slacks), so `rti` and `exact` solve exactly this statement and
-an acados backend can read the same fields. One deliberate difference in the condensed form:
-each soft row r has **one slack over the whole horizon** (s_r >= -h_r(x_l) for every l) instead
-of one per stage. It is the same exact penalty: whenever the hard-constrained problem is
-feasible and z1 exceeds the constraint's multiplier, both give the hard solution with zero
-slack. It keeps the dense QP at n_u H + n_h variables (a per-stage slack would quadruple the
-QP for 7 neighbours; measured 4 ms instead of 0.4 ms per piqp solve).
+an acados backend can read the same fields. One deliberate difference in the condensed form: each
+soft row r has **one slack over the whole horizon** (s_r >= -h_r(x_l) for every l) instead of one
+per stage. It is still an exact penalty: whenever the hard-constrained problem is feasible and z1_r
+exceeds the sum of row r's multipliers over the stages (per stage, acados' form needs each
+multiplier below z1_r), both give the hard solution with zero slack. It keeps the dense QP at n_u H
++ n_h variables (a per-stage slack would quadruple the QP for 7 neighbours; measured 4 ms instead of
+0.4 ms per piqp solve).
 """
 
 from __future__ import annotations

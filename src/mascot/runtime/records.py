@@ -10,7 +10,7 @@ import numpy as np
 
 from mascot.runtime.messages import Message, array, message
 
-__all__ = ["PlanMsg", "ReferenceMsg", "RiskMsg", "StateMsg", "SwarmStateMsg"]
+__all__ = ["PlanMsg", "ReferenceMsg", "RiskMsg", "StateMsg", "SwarmStateMsg", "TrajectoryMsg"]
 
 
 @message(1)
@@ -52,3 +52,11 @@ class ReferenceMsg(Message):
     take their other coordinate from it)."""
 
     point: np.ndarray = array(2)
+
+
+@message(6)
+class TrajectoryMsg(Message):
+    """An agent's planned trajectory x(k+1|k) .. x(k+H_P|k), (H_P, 6): position m, velocity
+    m/s per row, planned at step k = `stamp` (the broadcast of Eq. (6.13); 6 x H_P floats)."""
+
+    states: np.ndarray = array(None, 6)

@@ -100,17 +100,21 @@ class IdealTransport(_Counted):
 class LossyTransport(_Counted):
     """Each copy of a message (one per recipient) is lost with probability `loss`, drawn
     independently from the run's seed; one that gets through arrives `delay_steps` control
-    steps after it was sent (0: in the next exchange round, as with the ideal transport), in
-    the order it was sent. The sender pays for every message it sends, lost or not;
-    `delivered` and `lost` count the copies."""
+    steps after it was sent (0: in the next exchange round, as with the ideal transport), plus
+    a uniform 0..`jitter_steps` more drawn per copy (so copies can overtake each other); due
+    copies arrive in the order they were sent. The sender pays for every message it sends,
+    lost or not; `delivered` and `lost` count the copies."""
 
-    def __init__(self, *, loss: float = 0.0, delay_steps: int = 0) -> None:
+    def __init__(self, *, loss: float = 0.0, delay_steps: int = 0, jitter_steps: int = 0) -> None:
         if not 0.0 <= loss <= 1.0:
             raise ValueError(f"loss must be in [0, 1], got {loss}")
         if delay_steps < 0:
             raise ValueError(f"delay_steps must be >= 0, got {delay_steps}")
+        if jitter_steps < 0:
+            raise ValueError(f"jitter_steps must be >= 0, got {jitter_steps}")
         self.loss = loss
         self.delay_steps = delay_steps
+        self.jitter_steps = jitter_steps
         self.reset(0)
 
     def reset(self, n_agents: int, seed: int | None = None) -> None:
@@ -129,9 +133,15 @@ class LossyTransport(_Counted):
         sender = message.sender
         targets = [j for j in (range(self._n) if to is None else to) if j != sender]
         kept = self._rng.random(len(targets)) >= self.loss
-        for j, ok in zip(targets, kept, strict=True):
+        # No jitter draws without jitter: the loss stream stays what it was.
+        extra = (
+            self._rng.integers(0, self.jitter_steps + 1, len(targets))
+            if self.jitter_steps
+            else np.zeros(len(targets), dtype=int)
+        )
+        for j, ok, more in zip(targets, kept, extra, strict=True):
             if ok:
-                self._pending[j].append((self._k + self.delay_steps, message))
+                self._pending[j].append((self._k + self.delay_steps + int(more), message))
             else:
                 self.lost[j] += 1
 

@@ -4,10 +4,11 @@
 from __future__ import annotations
 
 from mascot.systems import System
+from mascot.systems.et_dmpc import SYSTEM as ET_DMPC
 from mascot.systems.grid import SYSTEM as GRID
 from mascot.systems.microgrid import SYSTEM as MICROGRID
 from mascot.systems.path_nmpc import SYSTEM as PATH_NMPC
 
 __all__ = ["SYSTEMS"]
 
-SYSTEMS: tuple[System, ...] = (PATH_NMPC, GRID, MICROGRID)
+SYSTEMS: tuple[System, ...] = (PATH_NMPC, ET_DMPC, GRID, MICROGRID)

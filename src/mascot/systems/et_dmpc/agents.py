@@ -1,0 +1,236 @@
+"""The agents of the event-triggered DMPC swarm, thesis Algorithm 2 (Sec. 6.5.3).
+
+Each drone is one agent with one exchange round per step. At step k it
+
+1. stores the plans that reached it in its `SharedKnowledge` (6.13);
+2. forward-shifts every neighbour's last plan to step k (6.14): their assumed trajectories;
+3. solves its local NMPC (6.7) around them (a follower tracks the leader's assumed
+   trajectory plus its formation offset, (6.5));
+4. computes the deviation e_i(k) of its new plan from the one the others assume (6.15), from
+   its own copy of what it last broadcast, and decides by its protocol whether to broadcast;
+5. applies u*(k|k).
+
+A plan broadcast at k arrives at k+1 (one round per step), so every agent decides from what
+the others broadcast up to k-1, the information pattern of Algorithm 2. Nothing here reads
+another agent's state: an agent not heard from yet is absent (placed far away) and a
+follower that has not heard the leader holds its own position.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Literal, NamedTuple, Protocol
+
+import numpy as np
+
+from mascot.communication.triggers import (
+    SharedKnowledge,
+    event_triggered,
+    periodic,
+    time_triggered,
+    trajectory_deviation,
+)
+from mascot.controllers.formation_dmpc import FAR_M, StageParams
+from mascot.controllers.ocp import OcpSolution
+from mascot.environment.bandwidth import reference_altitude
+from mascot.planners.trajectories import Trajectory
+from mascot.runtime.agent import Post, StepOutput
+from mascot.runtime.messages import Message
+from mascot.runtime.records import TrajectoryMsg
+
+__all__ = ["DmpcAgent", "Measurement", "TriggerConfig"]
+
+
+class Measurement(NamedTuple):
+    """What a drone measures each step: its state (6,) (position m, velocity m/s) and the
+    bandwidth at its position (Sec. 6.4)."""
+
+    state: np.ndarray
+    bandwidth: float
+
+
+@dataclass(frozen=True)
+class TriggerConfig:
+    """The broadcast rule: "event" (6.16), "periodic" every `period` steps, or "time";
+    `relative`: normalise the deviation (6.15) by the plan's offsets from the agent."""
+
+    protocol: Literal["event", "periodic", "time"]
+    relative: bool
+    extrapolate: bool
+    epsilon: float
+    t_max: int
+    period: int
+    delta: float
+
+    def broadcast(self, k: int, k_b: int | None, deviation: float) -> bool:
+        if self.protocol == "event":
+            return event_triggered(k, k_b, deviation, epsilon=self.epsilon, t_max=self.t_max)
+        if self.protocol == "periodic":
+            return periodic(k, k_b, period=self.period)
+        return time_triggered(k, k_b)
+
+
+class OcpBackend(Protocol):
+    """What an agent needs of its solver (`controllers.ocp.OcpSolver` or acados')."""
+
+    def reset(self) -> None: ...
+
+    def solve(self, x0: np.ndarray, stage_params: np.ndarray) -> OcpSolution: ...
+
+
+@dataclass(frozen=True)
+class AltitudeMap:
+    """H(b) of Eq. (4.19): bandwidth range -> altitude range."""
+
+    b_min: float
+    b_max: float
+    z_min: float
+    z_max: float
+
+    def __call__(self, b: float) -> float:
+        return float(
+            reference_altitude(b, b_min=self.b_min, b_max=self.b_max, z_min=self.z_min,
+                               z_max=self.z_max)
+        )  # fmt: skip
+
+
+class DmpcAgent:
+    """Drone `index` (0: the leader, which tracks `reference`; others keep `offset` from it).
+
+    solver: its NMPC (stage parameters laid out as `StageParams(slots)`); d_min: the inflated
+    distance (6.17), m; offset(z_leader (H+1,)) -> (H+1, 3) m, the formation offset at the
+    leader's assumed altitudes; radius: plan around (and send event broadcasts to) only the
+    agents assumed within it, m (None: everyone); v_max: the command bound (6.7d), m/s.
+    """
+
+    def __init__(
+        self,
+        *,
+        index: int,
+        n_agents: int,
+        solver: OcpBackend,
+        slots: int,
+        ts: float,
+        horizon: int,
+        trigger: TriggerConfig,
+        d_min: float,
+        altitude_map: AltitudeMap,
+        reference: Trajectory | None = None,
+        offset: Callable[[np.ndarray], np.ndarray] | None = None,
+        radius: float | None = None,
+        v_max: float = np.inf,
+    ) -> None:
+        if (reference is None) == (index == 0):
+            raise ValueError("the leader (index 0), and only it, has a reference trajectory")
+        self.index = index
+        self.n_agents = n_agents
+        self.solver = solver
+        self.layout = StageParams(slots)
+        self.ts = ts
+        self.horizon = horizon
+        self.trigger = trigger
+        self.d_min = d_min
+        self.altitude_map = altitude_map
+        self.reference = reference
+        self.offset = offset
+        self.radius = radius
+        self.v_max = v_max
+        self._others = [j for j in range(n_agents) if j != index]
+        self._far = np.full((horizon + 1, 3), FAR_M)
+        self.reset(0)
+
+    def reset(self, seed: int) -> None:
+        self.knowledge = SharedKnowledge(ts=self.ts if self.trigger.extrapolate else None)
+        self.solver.reset()
+        self._u_prev = np.zeros(3)
+
+    # --------------------------------------------------------------- what it assumes
+    def _assumed_positions(self, j: int, k: int) -> np.ndarray | None:
+        """Agent j's positions at stages 0..H as assumed at step k, (H+1, 3), or None if it
+        has not been heard from. Stage l >= 1 is x_j(k+l | k_b) (6.14); stage 0 (where no
+        constraint applies) repeats stage 1."""
+        if self.knowledge.last_broadcast(j) is None:
+            return None
+        shifted = self.knowledge.assumed(j, k)[:, :3]
+        return np.vstack([shifted[:1], shifted])
+
+    def _neighbours(self, k: int, here: np.ndarray) -> tuple[list[int], np.ndarray]:
+        """The agents planned around (nearest first if `radius` prunes) and their assumed
+        positions (slots, H+1, 3); empty slots far away."""
+        known = [(j, p) for j in self._others if (p := self._assumed_positions(j, k)) is not None]
+        if self.radius is not None:
+            dist = [float(np.linalg.norm(p[1] - here)) for _, p in known]
+            order = np.argsort(dist, kind="stable")
+            known = [known[i] for i in order if dist[i] <= self.radius]
+        known = known[: self.layout.neighbours]
+        others = np.empty((self.layout.neighbours, self.horizon + 1, 3))
+        others[:] = self._far
+        for slot, (_, p) in enumerate(known):
+            others[slot] = p
+        return [j for j, _ in known], others
+
+    def _reference(self, t: float, k: int, here: np.ndarray) -> np.ndarray:
+        """Reference positions at stages 0..H, (H+1, 3) m."""
+        if self.reference is not None:
+            return self.reference.positions(t + self.ts * np.arange(self.horizon + 1))
+        leader = self._assumed_positions(0, k)
+        if leader is None:  # not heard from the leader yet: hold position
+            return np.tile(here, (self.horizon + 1, 1))
+        return leader + self.offset(leader[:, 2])
+
+    # ----------------------------------------------------------------------- step
+    def step(self, t: float, measurement: Measurement, inbox: list[Message]) -> StepOutput:
+        k = int(round(t / self.ts))
+        for msg in inbox:
+            if isinstance(msg, TrajectoryMsg):
+                self.knowledge.store(msg.sender, msg.stamp, msg.states)
+        state = np.asarray(measurement.state, dtype=float)
+        here = state[:3]
+        planned, others = self._neighbours(k, here)
+        z_bw = self.altitude_map(measurement.bandwidth)
+        params = self.layout.pack(
+            self._reference(t, k, here), z_bw, measurement.bandwidth, self.d_min, others
+        )
+        start = time.perf_counter()
+        sol = self.solver.solve(np.concatenate([state, self._u_prev]), params)
+        solve_ms = 1e3 * (time.perf_counter() - start)
+
+        start = time.perf_counter()
+        plan = sol.states[1:, :6]
+        k_b = self.knowledge.last_broadcast(self.index)
+        deviation = (
+            np.inf
+            if k_b is None
+            else trajectory_deviation(
+                plan,
+                self.knowledge.assumed(self.index, k),
+                delta=self.trigger.delta,
+                origin=here if self.trigger.relative else None,
+            )
+        )
+        broadcast = self.trigger.broadcast(k, k_b, deviation)
+        outbox: list[Post] = []
+        if broadcast:
+            self.knowledge.store(self.index, k, plan)
+            forced = k_b is None or k - k_b > self.trigger.t_max
+            to = None if self.radius is None or forced else planned
+            outbox.append(Post(TrajectoryMsg(self.index, k, plan), to))
+        trigger_ms = 1e3 * (time.perf_counter() - start)
+
+        # The QP meets |u|_inf <= v_max (6.7d) to its tolerance (~1e-9); the actuator command
+        # is the bound itself past it.
+        u = np.clip(sol.inputs[0], -self.v_max, self.v_max)
+        self._u_prev = u
+        info: dict[str, Any] = {
+            "broadcast": broadcast,
+            "deviation": deviation,
+            "solve_ms": solve_ms,
+            "trigger_ms": trigger_ms,
+            "solver_failed": not sol.success,
+            "z_bw": z_bw,
+            "slack_max": float(np.max(sol.slacks, initial=0.0)),
+            "neighbours": len(planned),
+        }
+        return StepOutput(u, outbox, info)

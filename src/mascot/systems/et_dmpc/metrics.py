@@ -1,0 +1,70 @@
+"""Metrics of a ch. 6 mission (Sec. 6.6.4): the dictionary written to `metrics.json`, a pure
+function of the `EtDmpcResult` (keys documented in docs/scenarios.md)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mascot.metrics.communication import communication_metrics
+from mascot.systems.et_dmpc.result import EtDmpcResult
+
+__all__ = ["comm_rate", "et_dmpc_metrics", "formation_rmse", "min_distance_over_time"]
+
+
+def comm_rate(result: EtDmpcResult) -> float:
+    """rho: broadcasts over the possible ones (every agent at every step), Sec. 6.6.4."""
+    return float(result.broadcast.mean())
+
+
+def formation_rmse(result: EtDmpcResult) -> float:
+    """RMSE of the followers' planar positions from p_1 + delta_i over all samples after the
+    initial one, m (Sec. 6.6.4; planar as (6.5) states the formation)."""
+    err = result.positions[1:, 1:, :2] - result.desired[1:, 1:, :2]
+    return float(np.sqrt(np.mean(np.sum(err**2, axis=-1))))
+
+
+def min_distance_over_time(result: EtDmpcResult) -> np.ndarray:
+    """min over pairs of ||p_i - p_j|| at each sample, (T+1,) m."""
+    p = result.positions
+    i, j = np.triu_indices(result.n_agents, 1)
+    return np.linalg.norm(p[:, i] - p[:, j], axis=-1).min(axis=1)
+
+
+def et_dmpc_metrics(result: EtDmpcResult) -> dict[str, object]:
+    """Metrics of one mission (see docs/scenarios.md for each key)."""
+    d = min_distance_over_time(result)
+    solve = result.solve_ms.ravel()
+    trig = result.trigger_ms.ravel()
+    broadcasts = result.broadcast.sum(axis=0)
+    return {
+        "n_agents": result.n_agents,
+        "steps": result.steps,
+        "mission_time_s": float(result.time[-1]),
+        "protocol": result.protocol,
+        "epsilon": float(result.epsilon),
+        "comm_rate_rho": comm_rate(result),
+        "broadcasts": {"per_agent": broadcasts.tolist(), "total": int(broadcasts.sum())},
+        "trigger_rate_per_agent": (broadcasts / max(result.steps, 1)).tolist(),
+        "formation_rmse_m": formation_rmse(result),
+        "leader_tracking_rmse_m": float(
+            np.sqrt(np.mean(np.sum((result.positions[1:, 0] - result.reference[1:]) ** 2, -1)))
+        ),
+        "min_distance_m": float(d.min()),
+        "safety_distance_m": float(result.d_safe_m),
+        "safety_margin_m": float(d.min() - result.d_safe_m),
+        "inflated_distance_m": float(result.d_min_m),
+        "max_abs_command_mps": float(np.abs(result.commands).max()),
+        "altitude_range_m": [
+            float(result.positions[..., 2].min()),
+            float(result.positions[..., 2].max()),
+        ],  # fmt: skip
+        "solver_failures": int(result.solver_failed.sum()),
+        "solver_calls": int(result.solver_failed.size),
+        "solve_ms_median": float(np.median(solve)),
+        "solve_ms_p95": float(np.percentile(solve, 95)),
+        "solve_ms_max": float(solve.max()),
+        "trigger_ms_median": float(np.median(trig)),
+        "trigger_ms_max": float(trig.max()),
+        "messages_lost": int(result.lost.sum()),
+        **communication_metrics(result),
+    }
