@@ -95,3 +95,31 @@ def test_shared_knowledge_keeps_the_newest_plan_and_shifts_it():
     np.testing.assert_array_equal(store.assumed(2, 9), forward_shift(new, 7, 9))
     new[0, 0] = 99.0  # the store holds its own copy
     assert store.assumed(2, 7)[0, 0] != 99.0
+
+
+@given(st.integers(1, 40), st.integers(0, 1000))
+def test_dead_reckoning_pads_with_the_last_velocity(shift, seed):
+    """forward_shift with ts: rows past the horizon continue the last predicted state at its
+    velocity; rows still inside it are the plan's, as with holding."""
+    p = plan(seed)
+    out = forward_shift(p, 0, shift, ts=0.1)
+    held = forward_shift(p, 0, shift)
+    kept = max(H_P - shift, 0)
+    np.testing.assert_array_equal(out[:kept], held[:kept])
+    steps = (np.arange(shift, shift + H_P) - (H_P - 1))[kept:, None]  # samples past the end
+    np.testing.assert_allclose(out[kept:, :3], p[-1, :3] + 0.1 * steps * p[-1, 3:6])
+    np.testing.assert_array_equal(out[kept:, 3:], held[kept:, 3:])
+
+
+@given(st.integers(0, 1000), st.floats(-500, 500), st.floats(-500, 500))
+def test_relative_deviation_does_not_depend_on_the_origin(seed, cx, cy):
+    """(6.15) as printed changes when the frame moves; normalised by the offsets from the
+    agent's own position it does not (comm.deviation = "relative")."""
+    rng = np.random.default_rng(seed)
+    p, q = plan(seed), plan(seed + 1)
+    here = rng.normal(size=3)
+    shift = np.zeros(6)
+    shift[:2] = cx, cy
+    a = trajectory_deviation(q, p, origin=here)
+    b = trajectory_deviation(q + shift, p + shift, origin=here + shift[:3])
+    assert b == pytest.approx(a, rel=1e-6)

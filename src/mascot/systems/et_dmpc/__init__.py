@@ -42,4 +42,10 @@ SYSTEM = System(
     chapter="6",
     schema=EtDmpcScenario,
     runner=Runner(_check, _simulate, _plot, _horizon, read=EtDmpcResult.read),
+    studies={
+        "ch6": (
+            "mascot.systems.et_dmpc.study:CH6",
+            "Figs. 6.6.3-6.6.9, Tables 6.3, 6.4; loss, delay, N up to 64",
+        ),
+    },
 )

@@ -30,6 +30,13 @@ def min_distance_over_time(result: EtDmpcResult) -> np.ndarray:
     return np.linalg.norm(p[:, i] - p[:, j], axis=-1).min(axis=1)
 
 
+def _per_second_min(d: np.ndarray, ts: float) -> list[float]:
+    """The minimum of each second of the series (the last second may be shorter), for plots
+    of every run of a study (Fig. 6.6.7) without their traces."""
+    per = max(1, int(round(1.0 / ts)))
+    return [float(d[i : i + per].min()) for i in range(0, len(d), per)]
+
+
 def et_dmpc_metrics(result: EtDmpcResult) -> dict[str, object]:
     """Metrics of one mission (see docs/scenarios.md for each key)."""
     d = min_distance_over_time(result)
@@ -50,6 +57,7 @@ def et_dmpc_metrics(result: EtDmpcResult) -> dict[str, object]:
             np.sqrt(np.mean(np.sum((result.positions[1:, 0] - result.reference[1:]) ** 2, -1)))
         ),
         "min_distance_m": float(d.min()),
+        "min_distance_per_second_m": _per_second_min(d, result.ts_s),
         "safety_distance_m": float(result.d_safe_m),
         "safety_margin_m": float(d.min() - result.d_safe_m),
         "inflated_distance_m": float(result.d_min_m),
@@ -66,5 +74,7 @@ def et_dmpc_metrics(result: EtDmpcResult) -> dict[str, object]:
         "trigger_ms_median": float(np.median(trig)),
         "trigger_ms_max": float(trig.max()),
         "messages_lost": int(result.lost.sum()),
+        "wall_time_s": float(result.wall_time_s),
+        "real_time_factor": float(result.wall_time_s / result.time[-1]),
         **communication_metrics(result),
     }

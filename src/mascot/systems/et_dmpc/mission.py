@@ -8,6 +8,7 @@ true leader position for the RMSE of Sec. 6.6.4.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -61,15 +62,16 @@ class EtDmpcMission:
         executor = LockstepExecutor(
             self.agents, Plant(model, self.x0), sense, ts=self.ts, transport=self.transport
         )
+        start = time.perf_counter()
         trace = executor.run(self.steps, progress=progress, record_calls=record_calls)
-        return self._result(trace), trace
+        return self._result(trace, time.perf_counter() - start), trace
 
-    def _result(self, trace: ExecutorTrace) -> EtDmpcResult:
+    def _result(self, trace: ExecutorTrace, wall_s: float) -> EtDmpcResult:
         states = trace.states
         positions = states[..., :3]
         n, t_count = positions.shape[1], len(positions)
-        time = self.ts * np.arange(t_count)
-        reference = self.reference.positions(time)
+        t = self.ts * np.arange(t_count)
+        reference = self.reference.positions(t)
         desired = np.empty_like(positions)
         desired[:, 0] = reference
         z_leader = positions[:, 0, 2]
@@ -78,7 +80,7 @@ class EtDmpcMission:
         info = trace.info
         lost = getattr(self.transport, "lost", np.zeros(n, dtype=np.int64))
         return EtDmpcResult(
-            time=time,
+            time=t,
             positions=positions,
             velocities=states[..., 3:],
             commands=trace.commands,
@@ -103,4 +105,5 @@ class EtDmpcMission:
             d_min_m=self.d_min,
             epsilon=self.epsilon,
             protocol=self.protocol,
+            wall_time_s=wall_s,
         )

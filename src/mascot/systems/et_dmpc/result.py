@@ -36,6 +36,7 @@ class EtDmpcResult(NpzTrace):
     messages_sent, bytes_sent : (N,) over the run; lost : (N,) copies lost on the way to i
     exchange_rounds : (T,) rounds per step (one: Algorithm 2)
     area : (2,) m, width and height; d_safe_m, d_min_m : (6.17), m; epsilon; protocol
+    wall_time_s : wall-clock time of the run (all agents, one process), s
     """
 
     time: np.ndarray
@@ -63,6 +64,7 @@ class EtDmpcResult(NpzTrace):
     d_min_m: float
     epsilon: float
     protocol: str
+    wall_time_s: float = 0.0
 
     @property
     def n_agents(self) -> int:

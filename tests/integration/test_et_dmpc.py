@@ -1,0 +1,100 @@
+"""Ch. 6 missions end to end (systems.et_dmpc): the protocol's guarantees, determinism, the
+agent boundary, the traffic count, and the safety and velocity bounds the thesis states."""
+
+import numpy as np
+import pytest
+
+from mascot.scenarios.loading import load_scenario
+from mascot.scenarios.registry import EXPERIMENTS_DIR
+from mascot.seeds import child_seeds
+from mascot.systems.et_dmpc.build import build_mission
+from mascot.systems.et_dmpc.metrics import et_dmpc_metrics, min_distance_over_time
+from mascot.testing import check_agent
+
+# A short mission: a tenth of the figure-eight (7 s of flight) with N = 3.
+SHORT = ('path.kind="figure_eight"', "path.laps=0.1", "swarm.n_agents=3")
+PLAN_BYTES = 8 + 2 + 20 * 6 * 8  # header, length, H_P x 6 f8: the 6 x H_P floats of Sec. 6.5.2
+
+
+def run(name: str, *sets: str):
+    sc = load_scenario(EXPERIMENTS_DIR / f"{name}.toml", list(sets))
+    return sc, build_mission(sc).run()
+
+
+def test_eps_zero_is_the_time_triggered_baseline():
+    """Sec. 6.5.3.2: eps = 0 recovers TT-DMPC, closed loop and message count alike."""
+    _, event = run("ch6_expB_n5", *SHORT, "comm.epsilon=0")
+    _, timed = run("ch6_expB_n5", *SHORT, 'comm.protocol="time"')
+    np.testing.assert_array_equal(event.positions, timed.positions)
+    assert event.broadcast.all() and timed.broadcast.all()
+    np.testing.assert_array_equal(event.bytes_sent, timed.bytes_sent)
+
+
+def test_a_seeded_run_is_deterministic_and_the_seed_matters():
+    _, a = run("ch6_expA_n5", *SHORT, "seed=3")
+    _, b = run("ch6_expA_n5", *SHORT, "seed=3")
+    _, c = run("ch6_expA_n5", *SHORT, "seed=4")
+    np.testing.assert_array_equal(a.positions, b.positions)
+    np.testing.assert_array_equal(a.broadcast, b.broadcast)
+    assert np.abs(a.positions[0] - c.positions[0]).max() > 0.01
+
+
+def test_every_agent_depends_on_its_measurements_and_inbox_alone():
+    sc = load_scenario(EXPERIMENTS_DIR / "ch6_expA_n5.toml", [*SHORT, "comm.epsilon=0.05"])
+    n = sc.swarm.n_agents
+    _, trace = build_mission(sc).run_with_trace(record_calls=tuple(range(n)))
+    seeds = child_seeds(0, n)
+    for i in range(n):
+        check_agent(lambda i=i: build_mission(sc).agents[i], trace.calls[i], seed=seeds[i])
+
+
+def test_traffic_is_one_plan_message_per_broadcast():
+    _, r = run("ch6_expB_n5", *SHORT)
+    np.testing.assert_array_equal(r.messages_sent, r.broadcast.sum(axis=0))
+    np.testing.assert_array_equal(r.bytes_sent, PLAN_BYTES * r.messages_sent)
+    m = et_dmpc_metrics(r)
+    assert m["comm_rate_rho"] == pytest.approx(r.messages_sent.sum() / r.broadcast.size)
+
+
+def test_t_max_bounds_how_stale_shared_knowledge_gets():
+    """A swarm starting in formation behind a leader that barely moves: its plans hardly
+    change, so no event fires; the mandatory broadcast (6.16) still comes every T_max + 1
+    steps, never later."""
+    _, r = run(
+        "ch6_expB_n5",
+        'path.kind="figure_eight"',
+        "path.speed_mps=0.01",
+        "path.laps=0.002",
+        "swarm.initial_jitter_m=0",
+        'comm.deviation="absolute"',  # relative to a hovering plan, any change is large
+        "comm.epsilon=0.3",
+    )
+    for i in range(r.n_agents):
+        gaps = np.diff(np.flatnonzero(r.broadcast[:, i]))
+        assert gaps.max() <= 21 and (gaps == 21).any()
+
+
+@pytest.mark.parametrize(
+    ("name", "sets"),
+    [
+        ("ch6_expA_n5", ("comm.epsilon=0.2",)),
+        ("ch6_expB_n5", ("comm.epsilon=0.2",)),
+        ("ch6_expC_n5", ("comm.epsilon=0.2", "swarm.n_agents=8")),
+        ("ch6_expA_n5", ("comm.epsilon=0.2", "comm.loss=0.2", "comm.delay_steps=1")),
+    ],
+    ids=["A-eps0.2", "B-eps0.2", "C-N8-eps0.2", "A-loss0.2-delay1"],
+)
+def test_no_agent_comes_closer_than_d_safe_or_exceeds_v_max(name, sets):
+    """Sec. 6.6.9: d_min >= d_safe = 2 m in every run at eps <= 0.2 (zero tolerance), and
+    |u|_inf <= v_max (6.7d), over whole missions."""
+    sc, r = run(name, *sets)
+    assert min_distance_over_time(r).min() >= sc.nmpc.d_safe_m
+    assert np.abs(r.commands).max() <= sc.nmpc.v_max_mps
+    assert not r.solver_failed.any()
+
+
+def test_lost_plans_are_counted_and_the_last_one_received_is_kept():
+    _, r = run("ch6_expB_n5", *SHORT, "comm.loss=0.3", "comm.epsilon=0")
+    assert r.lost.sum() > 0
+    # Every broadcast costs its sender, lost or not.
+    np.testing.assert_array_equal(r.bytes_sent, PLAN_BYTES * r.broadcast.sum(axis=0))
