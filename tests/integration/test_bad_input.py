@@ -64,6 +64,7 @@ class Case:
 
 SCEN = ("run", "validate")
 CH4, CH7, CH8 = "ch4_sine_n5", "ch7_grid_n9", "ch8_example1_day"
+CH6 = "ch6_expA_n5"
 CMP = "ch7_vs_ch4_n9"
 
 CASES = {
@@ -402,6 +403,45 @@ CASES = {
     "grid-unknown-corner-rule": Case(
         SCEN, "ch7_grid_n9", ("grid.corner_rule=wild",), words=("grid.corner_rule",)
     ),
+    # ---- ch. 6 event-triggered DMPC
+    "et-epsilon-one": Case(SCEN, CH6, ("comm.epsilon=1",), words=("comm.epsilon", "less than 1")),
+    "et-epsilon-negative": Case(
+        SCEN, CH6, ("comm.epsilon=-0.1",), words=("comm.epsilon", "greater than or equal to 0")
+    ),
+    "et-t-max-zero": Case(SCEN, CH6, ("comm.t_max=0",), words=("comm.t_max",)),
+    "et-horizon-zero": Case(SCEN, CH6, ("nmpc.horizon=0",), words=("nmpc.horizon",)),
+    "et-one-agent": Case(SCEN, CH6, ("swarm.n_agents=1",), words=("swarm.n_agents",)),
+    "et-tau-negative": Case(
+        SCEN, CH6, ("nmpc.tau_s=-0.3",), words=("nmpc.tau_s", "greater than 0")
+    ),
+    "et-weight-negative": Case(SCEN, CH6, ("nmpc.weights.q_p=-1",), words=("nmpc.weights.q_p",)),
+    "et-unknown-protocol": Case(
+        SCEN, CH6, ('comm.protocol="gossip"',), words=("comm.protocol", "gossip")
+    ),
+    "et-loss-one": Case(SCEN, CH6, ("comm.loss=1",), words=("comm.loss", "less than 1")),
+    "et-delay-negative": Case(SCEN, CH6, ("comm.delay_steps=-1",), words=("comm.delay_steps",)),
+    "et-period-zero": Case(SCEN, CH6, ("comm.period=0",), words=("comm.period",)),
+    "et-path-faster-than-v-max": Case(
+        SCEN, CH6, ("path.speed_mps=1.5",), words=("path.speed_mps", "nmpc.v_max_mps")
+    ),
+    "et-spacing-inside-safety": Case(
+        SCEN, CH6, ("formation.spacing_m=1.5",), words=("formation.spacing_m", "nmpc.d_safe_m")
+    ),
+    "et-b-max-below-b-min": Case(
+        SCEN, CH6, ("bandwidth.b_max=0.1",), words=("bandwidth.b_max", "b_min")
+    ),
+    # No start with every pair d_safe apart in the draws: 60 agents 2.5 m apart on a line, each
+    # coordinate jittered by +-2 m (the shipped N = 5 finds one even at 5 m). Checked by
+    # validate too (build.check_scenario draws the start).
+    "et-no-feasible-start": Case(
+        SCEN,
+        CH6,
+        ("swarm.n_agents=60", "swarm.initial_jitter_m=2"),
+        words=("swarm.initial_jitter_m", "nmpc.d_safe_m"),
+    ),
+    "et-acados-not-installed": Case(
+        SCEN, CH6, ('nmpc.backend="acados"',), words=("nmpc.backend", "mascot[acados]")
+    ),
     # ---- comparisons
     "cmp-duplicate-labels": Case(
         ("compare", "validate"), ("dup.toml", DUPLICATE_LABELS), words=("label", "grid")
@@ -552,7 +592,7 @@ def test_the_corpus_is_large_and_covers_every_command_and_kind():
     commands = {c.split()[0] for case in CASES.values() for c in case.commands}
     assert {"run", "validate", "compare", "reproduce", "sweep", "list", "bench"} <= commands
     kinds = {case.target for case in CASES.values()}
-    assert {CH4, CH7, CH8, CMP} <= kinds
+    assert {CH4, CH6, CH7, CH8, CMP} <= kinds
     assert len(CASES) >= 60
 
 

@@ -218,8 +218,12 @@ def _run(cmd: list[str], cwd: Path) -> None:
 def _build_solver(aocp, directory: Path) -> None:
     """Generate the C code (CasADi + tera templates) and compile the solver library."""
     acados, at = _acados()
-    with contextlib.redirect_stdout(io.StringIO()):  # CasADi-version warnings, template chatter
-        at.AcadosOcpSolver.generate(aocp, json_file=str(directory / "acados_ocp.json"))
+    cwd = os.getcwd()  # its template rendering changes directory, and not back if it fails
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):  # CasADi-version warnings
+            at.AcadosOcpSolver.generate(aocp, json_file=str(directory / "acados_ocp.json"))
+    finally:
+        os.chdir(cwd)
     lib = acados.LIB_DIR
     _run(["make", "ocp_shared_lib", f"LDFLAGS=-L{lib} -Wl,-rpath,{lib}"], directory)
 
@@ -243,10 +247,9 @@ def _build_cython(name: str, directory: Path) -> None:
         f"-I{sysconfig.get_paths()['include']}",
     ]
     _run(["gcc", "-c", "-O2", "-fPIC", *includes, "-o", f"{out}.o", f"{out}.c"], directory)
-    solver_lib = directory / f"libacados_ocp_solver_{name}.so"
-    link = ["gcc", "-shared", "-o", f"{out}.so", f"{out}.o", str(solver_lib)]
-    _run([*link, f"-L{lib}", f"-Wl,-rpath,{lib}", "-lacados", "-lhpipm", "-lblasfeo", "-lm"],
-         directory)  # fmt: skip
+    solver_lib = str(directory / f"libacados_ocp_solver_{name}.so")
+    libs = [f"-L{lib}", f"-Wl,-rpath,{lib}", "-lacados", "-lhpipm", "-lblasfeo", "-lm"]
+    _run(["gcc", "-shared", "-o", f"{out}.so", f"{out}.o", solver_lib, *libs], directory)
 
 
 def _load_cython(name: str, directory: Path, horizon: int):
@@ -279,6 +282,10 @@ class AcadosOcpBackend:
     (cython when Cython is installed). The QP options default to the fastest measured on the
     ch. 6 problem (partial condensing to 5 stages, HPIPM in SPEED mode). After construction
     `compiled` says whether this construction had to compile, `directory` where the solver is.
+
+    `OcpSolution.states` is acados' iterate after the step (for nonlinear dynamics it can differ
+    from simulating `inputs` by the multiple-shooting gaps still open); `slacks` the largest
+    per-stage slack of each soft row over stages 1..H.
     """
 
     def __init__(

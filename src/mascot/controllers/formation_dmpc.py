@@ -28,6 +28,7 @@ bandwidth b (1), d_min^2 (1), the K neighbours' assumed positions (3 K). An abse
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import casadi as ca
@@ -112,8 +113,10 @@ class StageParams:
         return out
 
 
+@functools.lru_cache(maxsize=32)
 def dmpc_ocp(cfg: DmpcSettings) -> StageOcp:
-    """The stage-form problem (6.7) with the cost (6.8) or (6.10) for `cfg`."""
+    """The stage-form problem (6.7) with the cost (6.8) or (6.10) for `cfg`, stated once per
+    settings (every agent of a swarm, every run of a study, shares it)."""
     lag = VelocityLag(ts=cfg.ts, tau=cfg.tau)
     layout = StageParams(cfg.neighbours)
     x = ca.SX.sym("x", 9)

@@ -22,6 +22,7 @@ Later backends (acados) implement the same `solve(w0, p) -> SolveResult` call.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Literal, Protocol
 
@@ -48,7 +49,7 @@ Backend = Literal["rti", "exact"]
 _HESSIAN_REGULARISATION = 1e-8
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class NlpProblem:
     """Symbolic statement of a parametric NLP (see module docstring); all fields are CasADi SX.
 
@@ -91,6 +92,32 @@ class NmpcSolver(Protocol):
     def solve(self, w0: np.ndarray, p: np.ndarray) -> SolveResult: ...
 
 
+@functools.lru_cache(maxsize=64)
+def _rti_function(problem: NlpProblem) -> ca.Function:
+    """The QP data of `RtiSolver` as one CasADi function of (w, p), built once per problem (a
+    Monte Carlo study builds the same agent problem thousands of times; each solver gets its
+    own evaluation buffer of it)."""
+    w, p, r = problem.w, problem.p, problem.residuals
+    jac_r = ca.jacobian(r, w)
+    jac_g = ca.jacobian(problem.g, w)
+    hess = ca.mtimes(jac_r.T, jac_r) + _HESSIAN_REGULARISATION * ca.SX.eye(problem.n_w)
+    grad = ca.mtimes(jac_r.T, r - ca.mtimes(jac_r, w)) + problem.linear_cost
+    offset = problem.g - ca.mtimes(jac_g, w)
+    return ca.Function(
+        "rti_qp",
+        [w, p],
+        [
+            ca.densify(hess),
+            ca.densify(grad),
+            ca.densify(jac_g),
+            ca.densify(problem.lbg - offset),
+            ca.densify(problem.ubg - offset),
+            ca.densify(problem.lbw),
+            ca.densify(problem.ubw),
+        ],
+    )
+
+
 class RtiSolver:
     """Gauss-Newton SQP real-time iteration: one dense QP per call (`qp`: piqp or daqp).
 
@@ -102,25 +129,7 @@ class RtiSolver:
     """
 
     def __init__(self, problem: NlpProblem, *, qp: qp_solvers.QpName = "piqp") -> None:
-        w, p, r = problem.w, problem.p, problem.residuals
-        jac_r = ca.jacobian(r, w)
-        jac_g = ca.jacobian(problem.g, w)
-        hess = ca.mtimes(jac_r.T, jac_r) + _HESSIAN_REGULARISATION * ca.SX.eye(problem.n_w)
-        grad = ca.mtimes(jac_r.T, r - ca.mtimes(jac_r, w)) + problem.linear_cost
-        offset = problem.g - ca.mtimes(jac_g, w)
-        self._qp_data = ca.Function(
-            "rti_qp",
-            [w, p],
-            [
-                ca.densify(hess),
-                ca.densify(grad),
-                ca.densify(jac_g),
-                ca.densify(problem.lbg - offset),
-                ca.densify(problem.ubg - offset),
-                ca.densify(problem.lbw),
-                ca.densify(problem.ubw),
-            ],
-        )
+        self._qp_data = _rti_function(problem)
         self._n_g = int(problem.g.numel())
         # Evaluate into preallocated arrays (CasADi's buffer interface): converting seven DM
         # outputs to NumPy cost more than the QP solve itself. Dense outputs are column-major.

@@ -27,6 +27,7 @@ multiplier below z1_r), both give the hard solution with zero slack. It keeps th
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import casadi as ca
@@ -38,7 +39,7 @@ from mascot.controllers.qp import QpName
 __all__ = ["OcpSolution", "OcpSolver", "StageOcp", "condense"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class StageOcp:
     """The stage-form problem of the module docstring. Symbols and expressions are CasADi SX:
     `x_next` of (x, u); `y` of (x, u, p); `y_e` and `h` of (x, p). Weights and bounds are
@@ -106,8 +107,10 @@ def _functions(ocp: StageOcp):
     return f, y, y_e, h
 
 
+@functools.lru_cache(maxsize=64)
 def condense(ocp: StageOcp) -> tuple[NlpProblem, ca.Function]:
-    """The single-shooting NLP of `ocp` and the function (w, P) -> states (n_x, H+1).
+    """The single-shooting NLP of `ocp` and the function (w, P) -> states (n_x, H+1), built
+    once per problem.
 
     NLP variables w = [u_0; ..; u_{H-1}; s] (s: one slack per soft row); NLP parameter
     P = [x0; p_0; ..; p_H]. The cost is written as 1/2 ||r||^2 + q'w, so each weighted

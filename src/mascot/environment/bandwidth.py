@@ -64,10 +64,12 @@ class BandwidthField:
 
 @dataclass(frozen=True)
 class HotspotField:
-    """Bandwidth as a sum of Gaussian hotspots over a base value, Eq. (6.6), kbit/s:
-    b(p) = b_base + sum_j b_j exp(-||p_xy - c_j||^2 / (2 sigma_j^2)).
+    """Bandwidth as a sum of Gaussian hotspots over a base value, Eq. (6.6):
+    b(p) = b_base + sum_j b_j exp(-||p_xy - c_j||^2 / (2 sigma_j^2)), in the unit of `base`
+    and `peaks` (kbit/s beside the ch. 4 fields; the ch. 6 scenarios use the thesis'
+    scaled-down unit, read as Mbit/s).
 
-    centres (H, 2) m; peaks (H,) kbit/s; sigmas (H,) m.
+    centres (H, 2) m; peaks (H,); sigmas (H,) m.
     """
 
     base: float
@@ -76,7 +78,7 @@ class HotspotField:
     sigmas: np.ndarray
 
     def __call__(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """Bandwidth at points (x, y) m, kbit/s (any common shape)."""
+        """Bandwidth at points (x, y) m (any common shape)."""
         x, y = np.asarray(x, dtype=float)[..., None], np.asarray(y, dtype=float)[..., None]
         c = np.asarray(self.centres, dtype=float)
         d2 = (x - c[:, 0]) ** 2 + (y - c[:, 1]) ** 2

@@ -101,8 +101,8 @@ class DmpcAgent:
 
     solver: its NMPC (stage parameters laid out as `StageParams(slots)`); d_min: the inflated
     distance (6.17), m; offset(z_leader (H+1,)) -> (H+1, 3) m, the formation offset at the
-    leader's assumed altitudes; radius: plan around (and, a follower, send event broadcasts
-    to) only the agents assumed within it, m (None: everyone); v_max: the command bound (6.7d), m/s.
+    leader's assumed altitudes; radius: plan around only the (at most `slots`) nearest agents
+    assumed within it, m (None: everyone); v_max: the command bound (6.7d), m/s.
     """
 
     def __init__(
@@ -214,12 +214,11 @@ class DmpcAgent:
         outbox: list[Post] = []
         if broadcast:
             self.knowledge.store(self.index, k, plan)
-            # The leader's plan is every follower's reference, so it goes to everyone; a
-            # follower's event broadcasts go to the neighbours it plans around, its first and
-            # its T_max-forced ones to everyone (no one's knowledge of it gets older).
-            forced = k_b is None or k - k_b > self.trigger.t_max
-            to = None if self.radius is None or forced or self.index == 0 else planned
-            outbox.append(Post(TrajectoryMsg(self.index, k, plan), to))
+            # To everyone, also when pruning: a broadcast costs the shared channel the same
+            # whoever listens, and plans sent to the neighbours only went stale at the others,
+            # which then avoided agents where they no longer were (N = 8: formation RMSE
+            # 0.35 m against 0.14 m).
+            outbox.append(Post(TrajectoryMsg(self.index, k, plan)))
         trigger_ms = 1e3 * (time.perf_counter() - start)
 
         # The QP meets |u|_inf <= v_max (6.7d) to its tolerance (~1e-9); the actuator command

@@ -122,13 +122,20 @@ def initial_states(sc: EtDmpcScenario) -> np.ndarray:
 
 def check_scenario(sc: EtDmpcScenario) -> None:
     """Every check before the run: run length, a feasible start, the backend's install."""
-    check_run_length(mission_steps(sc) * sc.simulation.ts_s, sc.simulation.ts_s,
-                     sc.swarm.n_agents)  # fmt: skip
+    seconds = mission_steps(sc) * sc.simulation.ts_s
+    try:
+        check_run_length(seconds, sc.simulation.ts_s, sc.swarm.n_agents)
+    except ValueError:
+        raise ConfigError(
+            f"simulation.settle_s: the run would last {seconds:.3g} s (the leader's reference "
+            f"plus settle_s) of {sc.swarm.n_agents} agents at {sc.simulation.ts_s:g} s steps, "
+            "more than a run's trace may hold; shorten the path or settle_s"
+        ) from None
     initial_states(sc)
     if sc.nmpc.backend == "acados":
-        from mascot.controllers.acados_backend import require_acados
-
         try:
+            from mascot.controllers.acados_backend import require_acados
+
             require_acados()
         except ImportError as exc:
             raise ConfigError(f"nmpc.backend: {exc}") from None
@@ -176,7 +183,7 @@ def make_solver(sc: EtDmpcScenario, slots: int):
         return AcadosOcpBackend(ocp)
     from mascot.controllers.ocp import OcpSolver
 
-    return OcpSolver(ocp, sc.nmpc.backend)
+    return OcpSolver(ocp, sc.nmpc.backend, qp=sc.nmpc.qp_solver)
 
 
 def make_transport(sc: EtDmpcScenario) -> Transport:
@@ -245,4 +252,5 @@ def build_mission(sc: EtDmpcScenario) -> EtDmpcMission:
         area=(sc.area.width_m, sc.area.height_m),
         epsilon=c.epsilon,
         protocol=c.protocol,
+        seed=sc.seed,
     )

@@ -47,6 +47,7 @@ class EtDmpcMission:
     area: tuple[float, float]
     epsilon: float
     protocol: str
+    seed: int = 0  # the transport's loss and jitter draws (the start is drawn in build)
 
     def run(self, progress: ProgressCallback | None = None) -> EtDmpcResult:
         return self.run_with_trace(progress)[0]
@@ -63,7 +64,9 @@ class EtDmpcMission:
             self.agents, Plant(model, self.x0), sense, ts=self.ts, transport=self.transport
         )
         start = time.perf_counter()
-        trace = executor.run(self.steps, progress=progress, record_calls=record_calls)
+        trace = executor.run(
+            self.steps, seed=self.seed, progress=progress, record_calls=record_calls
+        )
         return self._result(trace, time.perf_counter() - start), trace
 
     def _result(self, trace: ExecutorTrace, wall_s: float) -> EtDmpcResult:

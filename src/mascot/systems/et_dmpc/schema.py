@@ -136,6 +136,7 @@ class EtWeights(_Strict):
 
 class EtNmpc(_Strict):
     backend: Literal["rti", "exact", "acados"] = "rti"
+    qp_solver: Literal["daqp", "piqp"] = "daqp"  # the rti backend's QP solver
     cost: Literal["standard", "bandwidth_aware"] = "standard"
     horizon: Annotated[int, Field(ge=1, le=100)] = 20
     tau_s: Positive = 0.3
@@ -209,6 +210,8 @@ class EtDmpcScenario(ScenarioBase):
                 f"swarm.initial_altitude_m: must be within [nmpc.z_min_m, nmpc.z_max_m] = "
                 f"[{nm.z_min_m:g}, {nm.z_max_m:g}], got {self.swarm.initial_altitude_m:g}"
             )
+        if self.output.animate:
+            raise ValueError("output.animate: ch. 6 runs have no animation; use false")
         if self.formation.spacing_m <= nm.d_safe_m:
             raise ValueError(
                 f"formation.spacing_m: must be > nmpc.d_safe_m ({nm.d_safe_m:g}): a formation "
