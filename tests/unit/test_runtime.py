@@ -13,8 +13,15 @@ from mascot.runtime.agent import Post, StepOutput
 from mascot.runtime.executor import MAX_ROUNDS, LockstepExecutor
 from mascot.runtime.messages import MESSAGE_TYPES, Message, array, decode, message
 from mascot.runtime.plant import Plant
-from mascot.runtime.records import PlanMsg, ReferenceMsg, RiskMsg, StateMsg, SwarmStateMsg
-from mascot.runtime.transport import IdealTransport
+from mascot.runtime.records import (
+    PlanMsg,
+    ReferenceMsg,
+    RiskMsg,
+    StateMsg,
+    SwarmStateMsg,
+    TrajectoryMsg,
+)
+from mascot.runtime.transport import IdealTransport, LossyTransport
 from mascot.seeds import child_seeds
 from mascot.testing import check_agent
 
@@ -45,6 +52,7 @@ def test_every_record_round_trips_with_its_exact_size(sender, stamp, p, v, plan,
         RiskMsg(sender, stamp, x),
         SwarmStateMsg(sender, stamp, flag),
         ReferenceMsg(sender, stamp, p[:2]),
+        TrajectoryMsg(sender, stamp, np.hstack([plan, plan])),
     ]
     assert {type(m) for m in msgs} == set(MESSAGE_TYPES.values())  # every registered type
     for m in msgs:
@@ -59,6 +67,7 @@ def test_sizes_are_the_documented_layout():
     assert StateMsg(1, 0, np.zeros(3), np.zeros(3)).nbytes == 8 + 48
     assert PlanMsg(1, 0, np.zeros((6, 3))).nbytes == 8 + 2 + 144
     assert SwarmStateMsg(0, 0, True).nbytes == 9
+    assert TrajectoryMsg(0, 0, np.zeros((20, 6))).nbytes == 8 + 2 + 20 * 6 * 8  # 6 x H_P f8
     assert StateMsg(1, 7, np.arange(3.0), np.zeros(3)).encode()[:8] == bytes(
         [StateMsg.TYPE_ID, 1, 1, 0, 7, 0, 0, 0]
     )  # little-endian header: type, layout version, u16 sender, u32 stamp
@@ -255,3 +264,31 @@ def test_lossy_transport_refuses_impossible_settings():
         LossyTransport(loss=1.5)
     with pytest.raises(ValueError, match="delay_steps"):
         LossyTransport(delay_steps=-1)
+
+
+def _arrivals(transport, steps: int = 200):
+    """(sent at, arrived at) of one message per step from agent 0 to agent 1."""
+    transport.reset(2, seed=5)
+    got = []
+    for k in range(steps + 30):
+        transport.tick(k)
+        got += [(m.stamp, k) for m in transport.deliver(1)]
+        if k < steps:
+            transport.send(StateMsg(0, k, np.zeros(3), np.zeros(3)), None)
+    return got
+
+
+def test_jitter_delays_within_its_bounds_and_reorders():
+    got = _arrivals(LossyTransport(delay_steps=1, jitter_steps=3))
+    delays = np.array([arrived - sent for sent, arrived in got])
+    assert len(got) == 200 and delays.min() >= 1 and delays.max() <= 4
+    stamps = [sent for sent, _ in got]
+    assert stamps != sorted(stamps)  # some copies overtook earlier ones
+
+
+def test_without_jitter_copies_arrive_in_order_after_the_fixed_delay():
+    got = _arrivals(LossyTransport(loss=0.3, delay_steps=2))
+    assert all(arrived - sent == 2 for sent, arrived in got)
+    assert [s for s, _ in got] == sorted(s for s, _ in got)
+    # 200 copies kept with probability 0.7: within 4 binomial standard deviations (6.5)
+    assert 114 <= len(got) <= 166

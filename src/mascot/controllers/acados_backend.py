@@ -67,7 +67,7 @@ import numpy as np
 
 from mascot.controllers.ocp import OcpSolution, StageOcp
 
-__all__ = ["AcadosOcpBackend"]
+__all__ = ["AcadosOcpBackend", "require_acados"]
 
 EXTRA_HINT = (
     "the acados backend needs the extra: pip install 'mascot[acados]' and then "
@@ -112,6 +112,12 @@ def _acados():
     except ImportError as exc:  # e.g. its slim casadi left in place of ours
         raise ImportError(f"{EXTRA_HINT} ({exc})") from exc
     return acados, acados_template
+
+
+def require_acados() -> None:
+    """Raise ImportError, saying how to install the extra, unless acados can be loaded (the
+    check a scenario with `nmpc.backend = "acados"` gets before its run starts)."""
+    _acados()
 
 
 def _have_cython() -> bool:
