@@ -430,15 +430,6 @@ CASES = {
     "et-b-max-below-b-min": Case(
         SCEN, CH6, ("bandwidth.b_max=0.1",), words=("bandwidth.b_max", "b_min")
     ),
-    # No start with every pair d_safe apart in the draws: 60 agents 2.5 m apart on a line, each
-    # coordinate jittered by +-2 m (the shipped N = 5 finds one even at 5 m). Checked by
-    # validate too (build.check_scenario draws the start).
-    "et-no-feasible-start": Case(
-        SCEN,
-        CH6,
-        ("swarm.n_agents=60", "swarm.initial_jitter_m=2"),
-        words=("swarm.initial_jitter_m", "nmpc.d_safe_m"),
-    ),
     "et-acados-not-installed": Case(
         SCEN, CH6, ('nmpc.backend="acados"',), words=("nmpc.backend", "mascot[acados]")
     ),

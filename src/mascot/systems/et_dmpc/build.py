@@ -25,7 +25,7 @@ __all__ = [
     "leader_reference",
 ]
 
-# Draws of the initial jitter before giving up on a start with every pair d_safe apart.
+# Draws of one agent's initial jitter before giving up on a start d_safe from the others.
 _START_DRAWS = 10_000
 # Neighbour slots of a pruned agent's NMPC (comm.radius_m set): its problem size.
 PRUNED_SLOTS = 8
@@ -99,25 +99,30 @@ def mission_steps(sc: EtDmpcScenario) -> int:
 
 def initial_states(sc: EtDmpcScenario) -> np.ndarray:
     """(N, 6) at rest: the nominal formation at the reference's start, each coordinate
-    jittered uniformly within +-swarm.initial_jitter_m (seeded by `seed`), redrawn until every
-    pair is at least nmpc.d_safe_m apart; altitudes clipped into the NMPC's bounds."""
+    jittered uniformly within +-swarm.initial_jitter_m (seeded by `seed`); agent by agent, a
+    draw closer than nmpc.d_safe_m to an agent already placed is redrawn. Altitudes are
+    clipped into the NMPC's band."""
     n, form = sc.swarm.n_agents, formation(sc)
     start = leader_reference(sc).positions(np.zeros(1))[0]
     start[2] = sc.swarm.initial_altitude_m
     nominal = np.array([start + form.offset(i, np.array([start[2]]))[0] for i in range(n)])
     rng = np.random.default_rng(sc.seed)
-    jitter = sc.swarm.initial_jitter_m
-    for _ in range(_START_DRAWS):
-        p = nominal + rng.uniform(-jitter, jitter, nominal.shape)
-        p[:, 2] = np.clip(p[:, 2], sc.nmpc.z_min_m, sc.nmpc.z_max_m)
-        d = np.linalg.norm(p[:, None] - p[None], axis=-1)[~np.eye(n, dtype=bool)]
-        if d.min() >= sc.nmpc.d_safe_m:
-            return np.hstack([p, np.zeros((n, 3))])
-    raise ConfigError(
-        f"swarm.initial_jitter_m: {jitter:g} m around formation.spacing_m = "
-        f"{sc.formation.spacing_m:g} m gave no start with every pair nmpc.d_safe_m = "
-        f"{sc.nmpc.d_safe_m:g} m apart in {_START_DRAWS} draws; use a smaller jitter"
-    )
+    jitter, d_safe = sc.swarm.initial_jitter_m, sc.nmpc.d_safe_m
+    placed = np.empty((n, 3))
+    for i in range(n):
+        for _ in range(_START_DRAWS):
+            p = nominal[i] + rng.uniform(-jitter, jitter, 3)
+            p[2] = np.clip(p[2], sc.nmpc.z_min_m, sc.nmpc.z_max_m)
+            if i == 0 or np.linalg.norm(placed[:i] - p, axis=1).min() >= d_safe:
+                placed[i] = p
+                break
+        else:
+            raise ConfigError(
+                f"swarm.initial_jitter_m: {jitter:g} m around formation.spacing_m = "
+                f"{sc.formation.spacing_m:g} m gave agent {i} no start nmpc.d_safe_m = "
+                f"{d_safe:g} m from the others in {_START_DRAWS} draws; use a smaller jitter"
+            )
+    return np.hstack([placed, np.zeros((n, 3))])
 
 
 def check_scenario(sc: EtDmpcScenario) -> None:
