@@ -98,3 +98,40 @@ def test_lost_plans_are_counted_and_the_last_one_received_is_kept():
     assert r.lost.sum() > 0
     # Every broadcast costs its sender, lost or not.
     np.testing.assert_array_equal(r.bytes_sent, PLAN_BYTES * r.broadcast.sum(axis=0))
+
+
+CH6_SWEEP = """kind = "sweep"
+name = "eps"
+base = "ch6_expB_n5"
+seed = 1
+seeds = 2
+metrics = ["comm_rate_rho", "formation_rmse_m", "min_distance_m"]
+
+[set]
+path.kind = "figure_eight"
+path.laps = 0.1
+swarm.n_agents = 3
+
+[vary]
+comm.epsilon = [0.0, 0.2]
+"""
+
+
+def test_a_ch6_sweep_aggregates_and_resumes(mascot, tmp_path):
+    """The Monte Carlo engine on the ch. 6 system: mean and std of rho per point, seeds that
+    differ within a point, and --resume reusing every stored run."""
+    import json
+
+    path = tmp_path / "eps.toml"
+    path.write_text(CH6_SWEEP)
+    args = ("sweep", path, "--out", "s", "--quiet", "--jobs", "2")
+    assert mascot(*args, cwd=tmp_path).returncode == 0
+    summary = json.loads((tmp_path / "s" / "summary.json").read_text())
+    rho = [p["metrics"]["comm_rate_rho"]["mean"] for p in summary["points"]]
+    assert rho[0] == 1.0 and rho[1] < 0.6
+    runs = sorted((tmp_path / "s" / "runs").glob("p0_run*/metrics.json"))
+    rmse = [json.loads(p.read_text())["formation_rmse_m"] for p in runs]
+    assert len(rmse) == 2 and rmse[0] != rmse[1]  # each run its own start
+    proc = mascot(*args, "--resume", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads((tmp_path / "s" / "summary.json").read_text())["reused"] == 4

@@ -1,0 +1,73 @@
+"""The ch. 6 study of `mascot reproduce ch6 --quick` (slow: ~2.5 min on 2 cores): the thesis'
+trends over eps, N and protocols, and the safety bound in every run."""
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def study(run_study, tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce_ch6")
+    return (*run_study("ch6", out, quick=True), out)
+
+
+def mean(point, key):
+    return float(np.mean(point[key]))
+
+
+def test_rho_falls_steeply_with_eps_in_every_experiment(study):
+    """Fig. 6.6.3: from 1 at eps = 0 to a fraction at 0.3, never rising along the way."""
+    summary, _, _ = study
+    for x in "ABC":
+        by_eps = summary["points"][x]["5"]
+        rho = [mean(p, "rho") for p in by_eps.values()]
+        assert rho[0] == 1.0
+        assert all(b <= a + 1e-9 for a, b in zip(rho, rho[1:], strict=False))
+        assert rho[-1] < 0.3
+
+
+def test_formation_rmse_stays_near_the_time_triggered_baseline(study):
+    """Fig. 6.6.4: at the recommended eps = 0.05 the RMSE is within 5 % of the baseline (the
+    thesis: +2.8 to +4.1 %); it grows with eps but stays within 40 % at eps = 0.3."""
+    summary, _, _ = study
+    for x in "ABC":
+        by_eps = summary["points"][x]["5"]
+        base = mean(by_eps["0.00"], "rmse_m")
+        assert mean(by_eps["0.05"], "rmse_m") <= 1.05 * base
+        assert mean(by_eps["0.30"], "rmse_m") <= 1.40 * base
+
+
+def test_the_event_trigger_beats_periodic_broadcasts_at_a_comparable_rate(study):
+    """Fig. 6.6.6: at the rho of broadcasting every 5 steps, the event trigger's formation
+    error is lower (thesis: 0.14 m against 0.24 m)."""
+    summary, _, _ = study
+    a5 = summary["points"]["A"]["5"]
+    periodic = summary["periodic"]["5"]
+    assert abs(mean(a5["0.30"], "rho") - mean(periodic, "rho")) < 0.05
+    assert mean(a5["0.30"], "rmse_m") < 0.8 * mean(periodic, "rmse_m")
+
+
+def test_rho_is_roughly_constant_across_n(study):
+    """Fig. 6.6.9: at eps = 0.05 rho hardly depends on the swarm size."""
+    summary, _, _ = study
+    rho = [mean(summary["points"]["A"][n]["0.05"], "rho") for n in ("3", "5", "8")]
+    assert max(rho) - min(rho) < 0.05
+
+
+def test_no_run_at_eps_up_to_0_2_comes_closer_than_d_safe(study):
+    """Fig. 6.6.7, and under 20 % loss with a one-step delay: zero tolerance."""
+    summary, metrics, _ = study
+    assert summary["d_min_all_runs_eps_le_0.2_m"] >= summary["d_safe_m"]
+    lossy = [m for label, m in metrics.items() if label.startswith("A_loss")]
+    assert lossy and min(m["min_distance_m"] for m in lossy) >= summary["d_safe_m"]
+
+
+def test_pruning_keeps_the_solve_flat_in_n(study):
+    summary, _, out = study
+    scale = summary["scale"]
+    assert scale["16"]["solve_ms_median"] < 1.5 * scale["8"]["solve_ms_median"]
+    assert scale["16"]["real_time_factor"] < 1.0
+    assert (out / "rho_vs_eps.png").is_file()
+    assert (out / "heatmap" / "trigger_heatmap.png").is_file()
