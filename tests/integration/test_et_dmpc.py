@@ -135,3 +135,19 @@ def test_a_ch6_sweep_aggregates_and_resumes(mascot, tmp_path):
     proc = mascot(*args, "--resume", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert json.loads((tmp_path / "s" / "summary.json").read_text())["reused"] == 4
+
+
+@pytest.mark.parametrize(
+    ("name", "atol_m"), [("ch6_expB_n5", 0.005), ("ch6_expA_n5", 0.02)], ids=["standard", "bw"]
+)
+def test_rti_flies_the_closed_loop_of_the_converged_nmpc(name, atol_m):
+    """One SQP iteration per step (rti) against IPOPT to convergence (exact), time-triggered
+    so both see the same plans: with the standard cost the NLP is a QP while no collision
+    constraint binds, and the loops agree to millimetres; the bandwidth-aware hinge (6.11) is
+    not quadratic, so the RTI trails the converged solution by up to centimetres - small next
+    to the 2.5 m spacing and the 0.1-0.2 m formation RMSE."""
+    runs = {
+        b: run(name, *SHORT, "comm.epsilon=0", f'nmpc.backend="{b}"')[1] for b in ("rti", "exact")
+    }
+    assert not runs["exact"].solver_failed.any()
+    np.testing.assert_allclose(runs["rti"].positions, runs["exact"].positions, atol=atol_m)
