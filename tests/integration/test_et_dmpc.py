@@ -28,6 +28,7 @@ def test_eps_zero_is_the_time_triggered_baseline():
     np.testing.assert_array_equal(event.positions, timed.positions)
     assert event.broadcast.all() and timed.broadcast.all()
     np.testing.assert_array_equal(event.bytes_sent, timed.bytes_sent)
+    assert event.exchange_rounds[0] == 2 and (event.exchange_rounds[1:] == 1).all()
 
 
 def test_a_seeded_run_is_deterministic_and_the_seed_matters():
@@ -49,11 +50,14 @@ def test_every_agent_depends_on_its_measurements_and_inbox_alone():
 
 
 def test_traffic_is_one_plan_message_per_broadcast():
+    """Plus each agent's announcement at the first step (its state held as a plan)."""
     _, r = run("ch6_expB_n5", *SHORT)
-    np.testing.assert_array_equal(r.messages_sent, r.broadcast.sum(axis=0))
+    np.testing.assert_array_equal(r.messages_sent, r.broadcast.sum(axis=0) + 1)
     np.testing.assert_array_equal(r.bytes_sent, PLAN_BYTES * r.messages_sent)
     m = et_dmpc_metrics(r)
-    assert m["comm_rate_rho"] == pytest.approx(r.messages_sent.sum() / r.broadcast.size)
+    assert m["comm_rate_rho"] == pytest.approx(
+        (r.messages_sent.sum() - r.n_agents) / r.broadcast.size
+    )
 
 
 def test_t_max_bounds_how_stale_shared_knowledge_gets():
@@ -81,8 +85,14 @@ def test_t_max_bounds_how_stale_shared_knowledge_gets():
         ("ch6_expB_n5", ("comm.epsilon=0.2",)),
         ("ch6_expC_n5", ("comm.epsilon=0.2", "swarm.n_agents=8")),
         ("ch6_expA_n5", ("comm.epsilon=0.2", "comm.loss=0.2", "comm.delay_steps=1")),
+        # Two drones start 2.0 m apart: before the first step's announcements they closed in
+        # to 1.96 m (nobody knew anyone at the first solve).
+        (
+            "ch6_expA_n5",
+            ('path.kind="figure_eight"', "path.laps=0.05", "swarm.n_agents=8", "seed=49"),
+        ),  # fmt: skip
     ],
-    ids=["A-eps0.2", "B-eps0.2", "C-N8-eps0.2", "A-loss0.2-delay1"],
+    ids=["A-eps0.2", "B-eps0.2", "C-N8-eps0.2", "A-loss0.2-delay1", "A-N8-start"],
 )
 def test_no_agent_comes_closer_than_d_safe_or_exceeds_v_max(name, sets):
     """Sec. 6.6.9: d_min >= d_safe = 2 m in every run at eps <= 0.2 (zero tolerance), and
@@ -96,8 +106,8 @@ def test_no_agent_comes_closer_than_d_safe_or_exceeds_v_max(name, sets):
 def test_lost_plans_are_counted_and_the_last_one_received_is_kept():
     _, r = run("ch6_expB_n5", *SHORT, "comm.loss=0.3", "comm.epsilon=0")
     assert r.lost.sum() > 0
-    # Every broadcast costs its sender, lost or not.
-    np.testing.assert_array_equal(r.bytes_sent, PLAN_BYTES * r.broadcast.sum(axis=0))
+    # Every broadcast (and the first step's announcement) costs its sender, lost or not.
+    np.testing.assert_array_equal(r.bytes_sent, PLAN_BYTES * (r.broadcast.sum(axis=0) + 1))
 
 
 CH6_SWEEP = """kind = "sweep"

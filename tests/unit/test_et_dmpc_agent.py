@@ -42,17 +42,27 @@ def event(eps=0.05, t_max=20):
     return TriggerConfig("event", True, False, eps, t_max, 10, 1e-6)
 
 
+def step(a, t, m, inbox):
+    """One control step: the first one has the announcement round before the decision."""
+    out = a.step(t, m, inbox)
+    if out.command is None:
+        assert len(out.outbox) == 1 and t == 0.0  # the first step's announcement
+        out = a.step(t, m, [])
+    return out
+
+
 def run(a, steps):
     sent = []
     for k in range(steps):
-        out = a.step(0.1 * k, Measurement(np.array([0, 0, 2.0, 0, 0, 0]), 0.5), [])
+        out = step(a, 0.1 * k, Measurement(np.array([0, 0, 2.0, 0, 0, 0]), 0.5), [])
         sent.append(bool(out.outbox))
     return np.flatnonzero(sent)
 
 
 def test_an_unchanged_plan_is_sent_only_when_t_max_forces_it():
-    """e = 0 every step (the plan never changes): the first step, then k - k_b > T_max."""
-    assert run(agent(event()), 50).tolist() == [0, 21, 42]
+    """The plan is the hover the agent announced at step 0 and never changes (e = 0): it is
+    broadcast only when k - k_b > T_max."""
+    assert run(agent(event()), 50).tolist() == [21, 42]
 
 
 def test_eps_zero_broadcasts_every_step_even_an_unchanged_plan():
@@ -60,8 +70,9 @@ def test_eps_zero_broadcasts_every_step_even_an_unchanged_plan():
 
 
 def test_periodic_broadcasts_every_period():
+    """Counted from the announcement at step 0."""
     trigger = TriggerConfig("periodic", True, False, 0.05, 20, 7, 1e-6)
-    assert run(agent(trigger), 30).tolist() == [0, 7, 14, 21, 28]
+    assert run(agent(trigger), 30).tolist() == [7, 14, 21, 28]
 
 
 def test_neighbours_plans_are_forward_shifted_from_their_stamp():
@@ -78,9 +89,10 @@ def test_neighbours_plans_are_forward_shifted_from_their_stamp():
     leader_plan = np.zeros((H, 6))
     leader_plan[:, 0] = 0.1 * np.arange(1, H + 1)  # x(3 + r + 1 | 3) = 0.1 (r + 1)
     m = Measurement(np.zeros(6), 0.5)
-    a.step(0.3, m, [TrajectoryMsg(0, 3, leader_plan)])
+    step(a, 0.0, m, [])
+    step(a, 0.3, m, [TrajectoryMsg(0, 3, leader_plan)])
     np.testing.assert_allclose(seen["ref"][1:, 0], leader_plan[:, 0])
-    a.step(0.8, m, [])  # five steps later, nothing new
+    step(a, 0.8, m, [])  # five steps later, nothing new
     expected = np.minimum(0.1 * np.arange(6, H + 6), 2.0)  # shifted, then the last row held
     np.testing.assert_allclose(seen["ref"][1:, 0], expected)
 
@@ -89,5 +101,6 @@ def test_an_older_plan_arriving_late_does_not_replace_a_newer_one():
     a = agent(event())
     new, old = np.ones((H, 6)), np.zeros((H, 6))
     m = Measurement(np.zeros(6), 0.5)
-    a.step(0.5, m, [TrajectoryMsg(0, 4, new), TrajectoryMsg(0, 2, old)])
+    step(a, 0.0, m, [])
+    step(a, 0.5, m, [TrajectoryMsg(0, 4, new), TrajectoryMsg(0, 2, old)])
     assert a.knowledge.last_broadcast(0) == 4

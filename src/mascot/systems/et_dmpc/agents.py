@@ -11,9 +11,11 @@ Each drone is one agent with one exchange round per step. At step k it
 5. applies u*(k|k).
 
 A plan broadcast at k arrives at k+1 (one round per step), so every agent decides from what
-the others broadcast up to k-1, the information pattern of Algorithm 2. Nothing here reads
-another agent's state: an agent not heard from yet is absent (placed far away) and a
-follower that has not heard the leader holds its own position.
+the others broadcast up to k-1, the information pattern of Algorithm 2. The first step has
+one more round before that: each agent announces its state (held over the horizon, as a plan
+everyone then knows), so the first solves already see the neighbours. Nothing here reads
+another agent's state: an agent not heard from (a lost announcement) is absent (placed far
+away), and a follower that has not heard the leader holds its own position.
 """
 
 from __future__ import annotations
@@ -145,6 +147,7 @@ class DmpcAgent:
         self.knowledge = SharedKnowledge(ts=self.ts if self.trigger.extrapolate else None)
         self.solver.reset()
         self._u_prev = np.zeros(3)
+        self._greeted = False
 
     # --------------------------------------------------------------- what it assumes
     def _assumed_positions(self, j: int, k: int) -> np.ndarray | None:
@@ -181,12 +184,24 @@ class DmpcAgent:
         return leader + self.offset(leader[:, 2])
 
     # ----------------------------------------------------------------------- step
+    def _hello(self, k: int, state: np.ndarray) -> StepOutput:
+        """The first step's first round: announce where it is (its state held over the
+        horizon, as a plan), and decide in a second round with the others' announcements.
+        Without it every agent's first solve would see no neighbour at all, and drones that
+        start near d_safe could close in before the first plans arrive."""
+        self._greeted = True
+        hover = np.tile(state[:6], (self.horizon, 1))
+        self.knowledge.store(self.index, k, hover)
+        return StepOutput(None, [Post(TrajectoryMsg(self.index, k, hover))], {})
+
     def step(self, t: float, measurement: Measurement, inbox: list[Message]) -> StepOutput:
         k = int(round(t / self.ts))
         for msg in inbox:
             if isinstance(msg, TrajectoryMsg):
                 self.knowledge.store(msg.sender, msg.stamp, msg.states)
         state = np.asarray(measurement.state, dtype=float)
+        if not self._greeted:
+            return self._hello(k, state)
         here = state[:3]
         planned, others = self._neighbours(k, here)
         z_bw = self.altitude_map(measurement.bandwidth)
