@@ -34,7 +34,7 @@ class EtDmpcResult(NpzTrace):
     neighbours : (T, N) int, agents planned around
     slack_max : (T, N) the largest collision slack of the solve, m^2
     messages_sent, bytes_sent : (N,) over the run; lost : (N,) copies lost on the way to i
-    exchange_rounds : (T,) rounds per step (one: Algorithm 2)
+    exchange_rounds : (T,) rounds per step (2 at the first step: the announcement; then 1)
     area : (2,) m, width and height; d_safe_m, d_min_m : (6.17), m; epsilon; protocol
     wall_time_s : wall-clock time of the run (all agents, one process), s
     """
