@@ -320,13 +320,29 @@ def render_ch6(s: dict) -> dict[str, str]:
                        f"{stat(p['rmse_m'], 3)} | {min(p['d_min_m']):.2f} |")  # fmt: skip
         finding.append(f"| relative (default) | {e} | {stat(rel['rho'])} | "
                        f"{stat(rel['rmse_m'], 3)} | {min(rel['d_min_m']):.2f} |")  # fmt: skip
-    summary = [
-        f"{s['runs']} runs; smallest distance between two drones over every run at eps <= 0.2: "
-        f"{s['d_min_all_runs_eps_le_0.2_m']:.2f} m (d_safe = {s['d_safe_m']:g} m, margin "
-        f"{s['d_min_all_runs_eps_le_0.2_m'] - s['d_safe_m']:.2f} m)."
+    d_safe = s["d_safe_m"]
+    below = [
+        (x, n, e, d)
+        for x, by_n in pts.items()
+        for n, by_eps in by_n.items()
+        for e, p in by_eps.items()
+        for d in p["d_min_m"]
+        if d < d_safe
     ]
+    low = s["d_min_all_runs_eps_le_0.2_m"]
+    summary = [
+        f"{s['runs']} runs; smallest distance between two drones over every run at eps <= 0.2 "
+        f"(loss runs included): {low:.6f} m (d_safe = {d_safe:g} m, margin "
+        f"{1e3 * (low - d_safe):+.3f} mm)."
+    ]
+    if below:
+        where = sorted({f"{x}, N = {n}, eps = {e}" for x, n, e, _ in below})
+        summary.append(
+            f"{len(below)} runs dip below d_safe, by at most "
+            f"{1e6 * (d_safe - min(d for *_, d in below)):.1f} um: {'; '.join(where)}."
+        )
     return {
-        "summary": "\n".join(summary),
+        "summary": " ".join(summary),
         "table_6_4": "\n".join(t64),
         "sweep": "\n".join(sweep),
         "periodic": "\n".join(per),
