@@ -149,3 +149,19 @@ def test_bad_settings_are_refused():
         dmpc_ocp(DmpcSettings(**{**TABLE_6_2, "horizon": 0}, neighbours=1, bandwidth_aware=False))
     with pytest.raises(ValueError, match="weights"):
         dmpc_ocp(DmpcSettings(**{**TABLE_6_2, "q_p": -1.0}, neighbours=1, bandwidth_aware=False))
+
+
+def test_hard_state_boxes_of_the_stage_form_hold_in_the_condensed_plan():
+    """StageOcp's idxbx rows become constraints on every predicted stage: a reference 2 m
+    below a hard floor at 2.4 m leaves the whole plan on the floor, not below it."""
+    from dataclasses import replace
+
+    ocp = replace(dmpc_ocp(settings(1)), idxbx=(2,), lbx=np.array([2.4]), ubx=np.array([9.0]))
+    x0 = np.array([0.0, 0.0, 2.5, 0, 0, 0, 0, 0, 0])
+    low = np.tile([0.0, 0.0, 0.5], (H + 1, 1))
+    sol = OcpSolver(ocp, "rti").solve(
+        x0, StageParams(1).pack(low, 0.5, 1.0, 2.0, np.full((1, H + 1, 3), FAR_M))
+    )
+    assert sol.success
+    assert sol.states[1:, 2].min() >= 2.4 - 1e-8  # the QP's tolerance
+    assert sol.states[1:, 2].min() < 2.41  # and it does go down to it

@@ -130,7 +130,6 @@ class RtiSolver:
 
     def __init__(self, problem: NlpProblem, *, qp: qp_solvers.QpName = "piqp") -> None:
         self._qp_data = _rti_function(problem)
-        self._n_g = int(problem.g.numel())
         # Evaluate into preallocated arrays (CasADi's buffer interface): converting seven DM
         # outputs to NumPy cost more than the QP solve itself. Dense outputs are column-major.
         self._w0 = np.zeros(problem.n_w)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -23,6 +23,9 @@ from mascot.runtime.plant import Plant
 from mascot.runtime.transport import Transport
 from mascot.systems.et_dmpc.agents import DmpcAgent, Measurement
 from mascot.systems.et_dmpc.result import EtDmpcResult
+
+if TYPE_CHECKING:  # build wires missions, so it imports this module
+    from mascot.systems.et_dmpc.build import Formation
 
 __all__ = ["EtDmpcMission"]
 
@@ -40,7 +43,7 @@ class EtDmpcMission:
     x0: np.ndarray  # (N, 6)
     steps: int
     reference: Trajectory
-    formation: Any  # build.Formation: offset(i, z) -> (len(z), 3)
+    formation: Formation  # delta_i, for the RMSE's targets
     transport: Transport
     d_safe: float
     d_min: float
