@@ -30,6 +30,8 @@ SLUG_CLASH = DUPLICATE_LABELS.replace('label = "grid"\nscenario', 'label = "Grid
 ONE_RUN = 'kind = "comparison"\n[[runs]]\nlabel = "a"\nscenario = "{ch7}"\n'
 NOT_THE_SAME = DUPLICATE_LABELS.replace('label = "grid"\nscenario', 'label = "b"\nscenario', 1)
 NOT_THE_SAME = NOT_THE_SAME.replace('set = ["grid.gamma_m=1.5"]', 'set = ["path.amplitude_m=10"]')
+# The default sine path runs from x = 20 to 140 m: it leaves this square.
+SQUARE_AREA = 'kind = "swarm"\n[area]\nvertices = [[0, 0], [100, 0], [100, 100], [0, 100]]\n'
 MISSING_RUN = (
     'kind = "comparison"\n'
     + '[[runs]]\nlabel = "{}"\nscenario = "nope.toml"\n'.format("a")
@@ -65,6 +67,7 @@ class Case:
 SCEN = ("run", "validate")
 CH4, CH7, CH8 = "ch4_sine_n5", "ch7_grid_n9", "ch8_example1_day"
 CH6 = "ch6_expA_n5"
+CH5 = "ch5_rect_n3"
 CMP = "ch7_vs_ch4_n9"
 
 CASES = {
@@ -116,12 +119,50 @@ CASES = {
     "z-min-above-max": Case(SCEN, CH4, ("altitude.z_min_m=12",), words=("altitude.z_min_m",)),
     "aperture-180": Case(SCEN, CH4, ("camera.aperture_deg=180",), words=("camera.aperture_deg",)),
     "one-nmpc-agent": Case(SCEN, CH4, ("swarm.n_agents=1",), words=("swarm.n_agents",)),
-    "path-leaves-area": Case(SCEN, CH4, ("area.width_m=50",), words=("path", "area.width_m")),
+    "path-leaves-area": Case(
+        SCEN, "ch4_sine_n3", ("area.width_m=50",), words=("path", "area.width_m")
+    ),  # fmt: skip
+    "path-leaves-polygon": Case(
+        SCEN, ("square.toml", SQUARE_AREA), words=("path", "area.vertices")
+    ),
+    "area-bow-tie": Case(
+        SCEN,
+        CH4,
+        ("area.vertices=[[0,0],[1,1],[1,0],[0,1]]",),
+        words=("area.vertices", "self-intersecting"),
+    ),  # fmt: skip
+    "area-two-vertices": Case(
+        SCEN, CH4, ("area.vertices=[[0,0],[1,1]]",), words=("area.vertices", "at least 3", "got 2")
+    ),  # fmt: skip
+    "area-on-a-line": Case(
+        SCEN, CH7, ("area.vertices=[[0,0],[1,0],[2,0]]",), words=("area.vertices", "positive area")
+    ),  # fmt: skip
+    "area-nan-vertex": Case(
+        SCEN, CH4, ("area.vertices=[[0,0],[nan,1],[1,1]]",), words=("area.vertices", "finite")
+    ),  # fmt: skip
+    "area-vertices-and-width": Case(
+        SCEN, CH4, ("area.width_m=120",), words=("area.vertices", "not both", "area.width_m")
+    ),  # fmt: skip
     "ts-zero": Case(SCEN, CH4, ("simulation.ts_s=0",), words=("simulation.ts_s",)),
     "unknown-path-kind": Case(SCEN, CH4, ('path.kind="zigzag"',), words=("path.kind", "zigzag")),
     "unknown-backend": Case(SCEN, CH4, ('nmpc.backend="acados2"',), words=("nmpc.backend",)),
     "unknown-strategy": Case(SCEN, CH4, ('strategy="voronoi"',), words=("strategy", "voronoi")),
     "negative-seed": Case(SCEN, CH4, ("seed=-1",), words=("seed",)),
+    "unknown-bandwidth-kind": Case(
+        SCEN,
+        CH4,
+        ("bandwidth.kind=foo",),
+        words=("bandwidth.kind", "'uniform', 'diagonal', 'horizontal' or 'hotspots'", "foo"),
+    ),
+    "bandwidth-transition-negative": Case(
+        SCEN, CH7, ("bandwidth.transition_m=-1",), words=("bandwidth.transition_m",)
+    ),
+    "bandwidth-hotspot-unknown-key": Case(
+        SCEN,
+        CH4,
+        ("bandwidth.hotspots=[{x_m=1, y_m=2, peak=3, sigma_m=4}]",),
+        words=("bandwidth.hotspots.0.peak_kbps", "bandwidth.hotspots.0.peak"),
+    ),
     "two-errors-at-once": Case(
         SCEN, CH4, ("nmpc.np=0", "camera.aperture_deg=0"), words=("nmpc.np", "camera.aperture_deg")
     ),  # fmt: skip
@@ -433,6 +474,40 @@ CASES = {
     "et-acados-not-installed": Case(
         SCEN, CH6, ('nmpc.backend="acados"',), words=("nmpc.backend", "mascot[acados]")
     ),
+    # ---- ch. 5: the online coverage planner
+    "ch5-non-convex": Case(
+        SCEN,
+        CH5,
+        ("area.vertices=[[0,0],[60,0],[60,60],[30,20],[0,60]]",),
+        words=("area.vertices", "not convex"),
+    ),  # fmt: skip
+    "ch5-self-intersecting": Case(
+        SCEN,
+        CH5,
+        ("area.vertices=[[0,0],[60,60],[60,0],[0,60]]",),
+        words=("area.vertices", "self-intersecting"),
+    ),  # fmt: skip
+    "ch5-two-vertices": Case(
+        SCEN, CH5, ("area.vertices=[[0,0],[60,0]]",), words=("area.vertices", "at least 3")
+    ),  # fmt: skip
+    "ch5-no-horizontal-bottom": Case(
+        SCEN,
+        CH5,
+        ("area.vertices=[[30,0],[60,30],[30,60],[0,30]]",),
+        words=("area.vertices", "lowest edge is not horizontal"),
+    ),  # fmt: skip
+    "ch5-smaller-than-a-footprint": Case(
+        SCEN,
+        CH5,
+        ("area.vertices=[[0,0],[8,0],[8,8],[0,8]]",),
+        words=("area.vertices", "smaller than one footprint"),
+    ),  # fmt: skip
+    "ch5-thresholds-crossed": Case(
+        SCEN, CH5, ("planner.l_thr_pct=60", "planner.h_thr_pct=20"), words=("planner.l_thr_pct",)
+    ),  # fmt: skip
+    "ch5-dx-zero": Case(SCEN, CH5, ("planner.dx_max_m=0",), words=("planner.dx_max_m",)),
+    "ch5-dy-negative": Case(SCEN, CH5, ("planner.dy_max_m=-0.1",), words=("planner.dy_max_m",)),
+    "ch5-path-key": Case(SCEN, CH5, ('path.kind="sine"',), words=("path", "unknown key")),
     # ---- comparisons
     "cmp-duplicate-labels": Case(
         ("compare", "validate"), ("dup.toml", DUPLICATE_LABELS), words=("label", "grid")
@@ -583,7 +658,7 @@ def test_the_corpus_is_large_and_covers_every_command_and_kind():
     commands = {c.split()[0] for case in CASES.values() for c in case.commands}
     assert {"run", "validate", "compare", "reproduce", "sweep", "list", "bench"} <= commands
     kinds = {case.target for case in CASES.values()}
-    assert {CH4, CH6, CH7, CH8, CMP} <= kinds
+    assert {CH4, CH5, CH6, CH7, CH8, CMP} <= kinds
     assert len(CASES) >= 60
 
 

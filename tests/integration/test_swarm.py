@@ -2,14 +2,15 @@
 
 import numpy as np
 import pytest
+import shapely
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
 from mascot.apps.pipeline import simulate
-from mascot.metrics.coverage import min_pairwise_distance
+from mascot.metrics.coverage import covered_region, min_pairwise_distance
 from mascot.scenarios.build import build_path
-from mascot.scenarios.loading import load_scenario
+from mascot.scenarios.loading import apply_overrides, load_scenario, parse_scenario, read_toml
 from mascot.scenarios.registry import EXPERIMENTS_DIR
 from mascot.systems.path_nmpc.build import initial_positions
 from mascot.systems.path_nmpc.result import SwarmResult
@@ -132,3 +133,22 @@ def test_mission_completes_without_failures(n):
     assert m["mission_complete"]
     assert m["solver_failures"] == 0
     assert m["min_distance_m"] >= m["safety_distance_m"]
+
+
+def test_a_polygon_area_holds_the_mission_and_clips_its_covered_area():
+    """A pentagon around the sine path (given clockwise) whose slanted upper edge cuts into
+    the first 20 s of coverage: the run goes through, the trace carries the pentagon
+    counter-clockwise and the covered area in the target is the union clipped to the
+    pentagon, below the union clipped to its bounding box."""
+    pentagon = [(12.0, 30.0), (100.0, 10.0), (150.0, 40.0), (150.0, 80.0), (12.0, 68.0)]
+    data = read_toml(SINE)
+    data["area"] = {"vertices": [list(v) for v in pentagon[::-1]]}
+    sets = ["swarm.n_agents=3", "simulation.max_time_s=20"]
+    out = simulate(parse_scenario(apply_overrides(data, sets)))
+    target = shapely.Polygon(pentagon)
+    assert out.result.area_polygon.equals(target) and out.result.area_polygon.exterior.is_ccw
+    covered = covered_region(out.result)
+    clipped = covered.intersection(target).area
+    assert out.metrics["target_area_m2"] == pytest.approx(target.area)
+    assert out.metrics["covered_area_in_target_m2"] == pytest.approx(clipped, rel=1e-12)
+    assert clipped < covered.intersection(shapely.box(*target.bounds)).area

@@ -64,7 +64,7 @@ def synthetic_result(seed: int = 0) -> SwarmResult:
         solver_failed=np.zeros((n_steps, 3), dtype=bool),
         safety_active=np.zeros((n_steps, 3), dtype=bool),
         path_xy=np.column_stack([path_s, 4.0 * np.sin(2 * np.pi * path_s / 20.0)]),
-        area_bounds=np.array([-6.0, -10.0, 30.0, 10.0]),
+        area_vertices=np.array([[-6.0, -10.0], [30.0, -10.0], [30.0, 10.0], [-6.0, 10.0]]),
         bandwidth_grid=rng.uniform(500.0, 5000.0, (8, 10)),
         actuation_edges=np.array([[0, 1], [0, 2]]),
         messages_sent=np.full(3, 2 * n_steps),

@@ -1,7 +1,7 @@
-"""The agent runtime: message encoding, the ideal transport, the lockstep executor and the
-agent conformance check."""
+"""The agent runtime: message encoding, the ideal transport, the lockstep executor, the
+agent conformance check and the trace file."""
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 import pytest
@@ -21,6 +21,7 @@ from mascot.runtime.records import (
     SwarmStateMsg,
     TrajectoryMsg,
 )
+from mascot.runtime.trace import SwarmTrace
 from mascot.runtime.transport import IdealTransport, LossyTransport
 from mascot.seeds import child_seeds
 from mascot.testing import check_agent
@@ -292,3 +293,33 @@ def test_without_jitter_copies_arrive_in_order_after_the_fixed_delay():
     assert [s for s, _ in got] == sorted(s for s, _ in got)
     # 200 copies kept with probability 0.7: within 4 binomial standard deviations (6.5)
     assert 114 <= len(got) <= 166
+
+
+def test_a_trace_written_before_area_vertices_reads_its_area_bounds_as_the_rectangle(tmp_path):
+    """Older trace.npz files hold the area as `area_bounds` (xmin, ymin, xmax, ymax)."""
+    n, steps = 2, 3
+    trace = SwarmTrace(
+        time=np.arange(steps + 1) * 0.1,
+        positions=np.ones((steps + 1, n, 3)),
+        inputs=np.zeros((steps, n, 3)),
+        bandwidth=np.ones((steps + 1, n)),
+        path_ref=np.zeros((steps + 1, 2)),
+        path_xy=np.zeros((5, 2)),
+        area_vertices=np.zeros((3, 2)),  # replaced below by the old field
+        bandwidth_grid=np.ones((2, 2)),
+        messages_sent=np.zeros(n, int),
+        bytes_sent=np.zeros(n, int),
+        exchange_rounds=np.ones(steps, int),
+        ts_s=0.1,
+        aperture_deg=90.0,
+        r_safe_m=1.0,
+        mission_complete=False,
+    )
+    old = {k: v for k, v in asdict(trace).items() if k != "area_vertices"}
+    np.savez(tmp_path / "trace.npz", **old, area_bounds=np.array([1.0, 2.0, 11.0, 7.0]))
+    back = SwarmTrace.read(tmp_path / "trace.npz")
+    np.testing.assert_array_equal(back.area_vertices, [[1, 2], [11, 2], [11, 7], [1, 7]])
+    np.testing.assert_array_equal(back.area_bounds, [1.0, 2.0, 11.0, 7.0])
+    assert back.area_polygon.area == 50.0 and back.area_polygon.exterior.is_ccw
+    np.testing.assert_array_equal(back.positions, trace.positions)
+    assert back.ts_s == 0.1 and back.mission_complete is False

@@ -1,10 +1,15 @@
-"""Scenario loading: what a file must state, what it may leave out, strict types."""
+"""Scenario loading: what a file must state, what it may leave out, strict types; the area."""
+
+import tomllib
 
 import pytest
+import shapely
+from numpy.testing import assert_array_equal
 
 from mascot.errors import ConfigError
-from mascot.scenarios.loading import parse_scenario
+from mascot.scenarios.loading import parse_scenario, scenario_to_toml
 from mascot.scenarios.registry import DEFAULT_STRATEGY, find_scenario, named_scenarios
+from mascot.scenarios.schema import AreaConfig
 from mascot.systems.grid.schema import SwarmGridScenario
 from mascot.systems.microgrid.schema import MicrogridScenario
 from mascot.systems.path_nmpc.schema import SwarmPathScenario
@@ -55,3 +60,54 @@ def test_a_shipped_name_resolves_and_a_path_stays_a_path(tmp_path):
     )  # missing: reported later
     with pytest.raises(ConfigError, match="no shipped scenario"):
         find_scenario("ch4_nope")
+
+
+PENTAGON = [(0.0, 0.0), (160.0, 0.0), (160.0, 100.0), (80.0, 130.0), (0.0, 100.0)]
+
+
+def test_the_rectangle_shorthand_is_the_polygon_of_its_four_corners():
+    area = AreaConfig(width_m=30.0, height_m=20.0)
+    assert area.vertices is None
+    assert_array_equal(area.vertices_array, [[0, 0], [30, 0], [30, 20], [0, 20]])
+    assert area.bounds == (0.0, 0.0, 30.0, 20.0)
+    assert area.polygon.area == 600.0 and area.polygon.exterior.is_ccw
+
+
+@pytest.mark.parametrize("order", [1, -1], ids=["ccw", "cw"])
+def test_vertices_are_accepted_in_either_sense_and_read_counter_clockwise(order):
+    area = AreaConfig(vertices=PENTAGON[::order])
+    assert area.polygon.exterior.is_ccw
+    assert area.polygon.equals(shapely.Polygon(PENTAGON))
+    assert sorted(map(tuple, area.vertices_array.tolist())) == sorted(PENTAGON)
+    assert area.bounds == (0.0, 0.0, 160.0, 130.0)
+
+
+def test_a_non_convex_polygon_is_accepted():
+    ell = [(0, 0), (20, 0), (20, 10), (10, 10), (10, 20), (0, 20)]
+    assert AreaConfig(vertices=ell).polygon.area == 300.0
+
+
+@pytest.mark.parametrize(
+    ("area", "message"),
+    [
+        (
+            {"vertices": [[0, 0], [1, 1]]},
+            "area.vertices: a polygon needs at least 3 vertices, got 2",
+        ),
+        ({"vertices": [[0, 0], [1, 1], [1, 0], [0, 1]]}, "area.vertices: .*self-intersecting"),
+        ({"vertices": [[0, 0], [1, 0], [2, 0]]}, "area.vertices: must enclose a positive area"),
+        ({"vertices": [[0, 0], [1, 0], [0, 1]], "width_m": 5}, "area.vertices: .*not both"),
+        ({"vertices": [[0, 0], [1, 0], [0, 1]], "height_m": 5}, "not both .*area.height_m"),
+    ],
+    ids=["two-vertices", "bow-tie", "zero-area", "with-width", "with-height"],
+)
+def test_bad_vertices_are_refused_naming_area_vertices(area, message):
+    with pytest.raises(ConfigError, match=message) as err:
+        parse_scenario({"kind": "swarm", "area": area})
+    assert str(err.value).startswith("area.vertices: ")
+
+
+def test_a_polygon_area_dumps_without_the_shorthand_and_validates_again():
+    sc = parse_scenario({"kind": "swarm", "area": {"vertices": PENTAGON}})
+    again = parse_scenario(tomllib.loads(scenario_to_toml(sc)))
+    assert again.area == sc.area and "width_m" not in scenario_to_toml(sc)

@@ -31,6 +31,7 @@ from mascot.studies.aggregate import flatten
 
 if TYPE_CHECKING:
     from mascot.apps.sweep import Sweep, SweepResult
+    from mascot.apps.tuning import TrialTally
     from mascot.studies.engine import Tally
 
 app = typer.Typer(
@@ -536,6 +537,197 @@ def compare(
             view.add_row(key, *(shown(table[label][key]) for label in table), unit_of(key))
         out.print(view)
     out.print(f"results in {escape(str(target))}", highlight=False, soft_wrap=True)
+
+
+def tune_text(t: TrialTally) -> str:
+    """A tuning's progress in words: trials done, failed, resumed, the best J, rate and ETA."""
+    parts = [f"{t.done}/{t.total} trials"]
+    if t.failed:
+        parts.append(f"{t.failed} failed")
+    if t.resumed:
+        parts.append(f"{t.resumed} resumed")
+    if t.best is not None:
+        parts.append(f"best J {t.best:.4g}")
+    if (rate := t.rate_per_s) is not None:
+        parts.append(f"{60 * rate:.2g} trials/min")
+    if (eta := t.eta_s) is not None:
+        parts.append(f"ETA {_clock(eta)}")
+    return ", ".join(parts)
+
+
+@app.command()
+def tune(
+    scenario: Annotated[
+        str, typer.Argument(help="A ch. 5 scenario (strategy = online_planner), or a shipped name.")
+    ],
+    trials: Annotated[
+        int,
+        typer.Option("--trials", help="Trials the study should have in all (resumed ones count)."),
+    ] = 50,
+    storage: Annotated[
+        str | None,
+        typer.Option(
+            "--storage",
+            help="Optuna storage, an SQLAlchemy URL such as sqlite:///tune.db (default: "
+            "study.db in the output folder); an existing study of that name is continued.",
+        ),
+    ] = None,
+    study_name: Annotated[
+        str | None,
+        typer.Option("--study-name", help="The study's name (default: the scenario file's stem)."),
+    ] = None,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the TPE sampler.")] = 0,
+    jobs: Annotated[
+        int, typer.Option("--jobs", "-j", min=1, help="Trials run at once (local processes).")
+    ] = 1,
+    out_dir: Annotated[
+        Path | None,
+        typer.Option("--out", help="Output folder (default: out/tune-NAME, NAME the file's)."),
+    ] = None,
+    overrides: SetOption = None,
+    overwrite: OverwriteOption = False,
+    quiet: QuietOption = False,
+) -> None:
+    """Tune the shared NMPC weights of an online_planner scenario with Optuna (Eq. 5.7):
+    write best.toml (the scenario with the best weights), trials.csv, history.png, summary.json.
+
+    Running it again with the same output folder (or --storage and --study-name) continues
+    the study up to --trials trials. A trial whose mission fails is recorded as failed."""
+    from mascot.apps.tuning import load_online_scenario, run_tune
+    from mascot.studies.executors import open_executor
+    from mascot.systems.online_planner.tuning import OBJECTIVE, SEARCH_SPACE
+
+    try:
+        if trials < 1:
+            raise ConfigError(f"--trials: must be >= 1 (got {trials})")
+        path = _scenario_path(scenario)
+        inp = load_online_scenario(path, overrides, "tune")
+        target = out_dir or Path("out") / f"tune-{path.stem}"
+        with open_executor("local", jobs=jobs) as executor:
+            with progress_bar(f"tune {path.stem}", trials, quiet=quiet) as update:
+                report = (
+                    None
+                    if update is None
+                    else (lambda t: update(t.done, t.total, escape(tune_text(t))))
+                )
+                with warnings.catch_warnings(record=True) as caught:
+                    warnings.simplefilter("always")
+                    result = run_tune(inp, target, trials=trials, storage=storage,
+                                      study_name=study_name, seed=seed, executor=executor,
+                                      jobs=jobs, overwrite=overwrite, progress=report)  # fmt: skip
+    except ConfigError as err:
+        raise _fail(str(err)) from None
+    _warn(caught)
+    failed = [r for r in result.rows if r["state"] == "FAIL"]
+    best = result.best
+    if not quiet and best is not None:
+        table = Table(title=escape(f"best of {len(result.rows)} trials: trial {best['trial']}"),
+                      show_header=True, header_style="bold")  # fmt: skip
+        table.add_column("", no_wrap=True)
+        table.add_column("value", justify="right")
+        table.add_column("unit")
+        keys = ["J", *OBJECTIVE, *SEARCH_SPACE, "coverage_pct", "mission_time_s",
+                "detachment_events", "control_effort", "path_length_m.total"]  # fmt: skip
+        rows = [(key, best[key]) for key in keys]
+        for key, value in rows:
+            table.add_row(key, shown(value), unit_of(key))
+        out.print(table)
+    for row in failed[-5:]:
+        console.print(f"[yellow]failed trial:[/] {row['trial']}: {escape(str(row['error']))}",
+                      highlight=False, soft_wrap=True)  # fmt: skip
+    if failed:
+        console.print(f"[yellow]warning:[/] {len(failed)} of {len(result.rows)} trials failed "
+                      "(trials.csv lists each one's error)", highlight=False)  # fmt: skip
+    out.print(f"results in {escape(str(result.out_dir))}", highlight=False, soft_wrap=True)
+    if best is None:
+        console.print("[bold red]error:[/] no trial finished, so there is no best.toml",
+                      highlight=False)  # fmt: skip
+        raise typer.Exit(code=1)
+
+
+@app.command()
+def sensitivity(
+    scenario: Annotated[
+        str, typer.Argument(help="A ch. 5 scenario (strategy = online_planner), or a shipped name.")
+    ],
+    weight: Annotated[
+        str,
+        typer.Option("--weight", help="The shared weight to vary: w_p, w_l, w_f, w_z, w_u, w_du."),
+    ],
+    values: Annotated[
+        str, typer.Option("--values", help="Its values, comma-separated, e.g. 0.001,0.005,0.02.")
+    ],
+    max_time: Annotated[
+        float, typer.Option("--max-time", help="Every mission stops after this many seconds.")
+    ] = 800.0,
+    jobs: Annotated[
+        int, typer.Option("--jobs", "-j", min=1, help="Missions run at once (local processes).")
+    ] = 2,
+    out_dir: Annotated[
+        Path | None,
+        typer.Option(
+            "--out", help="Output folder (default: out/sensitivity-NAME-WEIGHT, NAME the file's)."
+        ),
+    ] = None,
+    overrides: SetOption = None,
+    resume: Annotated[
+        bool,
+        typer.Option("--resume", help="Skip runs stored in --out for the same resolved scenario."),
+    ] = False,
+    overwrite: OverwriteOption = False,
+    quiet: QuietOption = False,
+) -> None:
+    """Vary one shared NMPC weight of an online_planner scenario, the others as they are:
+    plot coverage, mission duration, control effort and path length against it (thesis Figs.
+    5.7.1-5.7.4), the scenario's own value in red, to sensitivity.png and sensitivity.json."""
+    from mascot.apps.tuning import load_online_scenario, parse_values, run_sensitivity
+    from mascot.studies.executors import open_executor
+    from mascot.systems.online_planner.tuning import check_weight
+
+    try:
+        check_weight(weight)
+        numbers = parse_values(values)
+        path = _scenario_path(scenario)
+        inp = load_online_scenario(path, overrides, "sensitivity")
+        target = out_dir or Path("out") / f"sensitivity-{path.stem}-{weight}"
+        with open_executor("local", jobs=jobs) as executor:
+            with study_progress(f"sensitivity {weight}", len(numbers), quiet=quiet) as update:
+                with warnings.catch_warnings(record=True) as caught:
+                    warnings.simplefilter("always")
+                    result = run_sensitivity(inp, weight, numbers, target, max_time_s=max_time,
+                                             executor=executor, resume=resume,
+                                             overwrite=overwrite, progress=update)  # fmt: skip
+    except ConfigError as err:
+        raise _fail(str(err)) from None
+    _warn(caught)
+    if not quiet:
+        from mascot.systems.online_planner.sensitivity import PANELS
+
+        table = Table(title=escape(f"{path.stem}: {weight}, missions capped at {max_time:g} s"),
+                      caption="time: mission duration; effort: control effort, sum of |u|^2; "
+                      "path: all agents' path length", show_header=True,
+                      header_style="bold")  # fmt: skip
+        table.add_column(escape(weight), justify="right")
+        heads = ("coverage %", "time s", "effort", "path m", "complete")
+        for head in heads:
+            table.add_column(head, justify="right")
+        own = result.scenario
+        rows = [(shown(r["value"]) + (" (scenario)" if r["label"] == own["label"] else ""), r)
+                for r in result.rows]  # fmt: skip
+        if own["label"] == "scenario":  # the scenario's own run, its value not among the rows
+            rows.append((f"{', '.join(shown(v) for v in own['values'])} (scenario)", own))
+        for value, row in rows:
+            cells = [shown(row[k]) for k, _, _ in PANELS] + [shown(row["mission_complete"])]
+            table.add_row(escape(value), *(["failed"] * len(cells) if row["error"] else cells))
+        out.print(table)
+    for label, error in result.failures.items():
+        console.print(f"[bold red]failed:[/] {label}: {escape(error)}", highlight=False,
+                      soft_wrap=True)  # fmt: skip
+    out.print(f"results in {escape(str(result.out_dir))}", highlight=False, soft_wrap=True)
+    if result.failures:
+        console.print(f"[bold red]error:[/] {len(result.failures)} runs failed; --resume reruns "
+                      "only them", highlight=False)  # fmt: skip
+        raise typer.Exit(code=1)
 
 
 @app.command()

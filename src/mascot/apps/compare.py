@@ -110,8 +110,6 @@ def _slug(label: str) -> str:
 
 def comparison_figures(results: dict[str, object], out_dir: Path, *, sample_s: float) -> None:
     """Figs. 7.4.5 and 7.4.6 from the runs' results (label -> SwarmResult or GridResult)."""
-    import shapely
-
     from mascot.metrics.coverage import swept_area
     from mascot.metrics.formation import circularity, mission_samples
     from mascot.plots.comparison import save_comparison_plots
@@ -122,7 +120,7 @@ def comparison_figures(results: dict[str, object], out_dir: Path, *, sample_s: f
         covered[label] = swept_area(pos, aperture_deg=result.aperture_deg)
         cps[label] = (t, circularity(pos, aperture_deg=result.aperture_deg))
     first = next(iter(results.values()))
-    target = shapely.box(*first.area_bounds)  # the same area in every run (`same`)
+    target = first.area_polygon  # the same area in every run (`same`)
     save_comparison_plots(covered, cps, first.path_xy, out_dir, target=target)
 
 

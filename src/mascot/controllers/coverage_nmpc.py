@@ -61,7 +61,7 @@ class AgentLimits:
 
     uxy_max: float  # m/s, |u_x|, |u_y| bound
     uz_max: float  # m/s, |u_z| bound
-    du_max: float  # m/s per sample, |Delta u| bound (each axis)
+    du_max: float  # m/s per sample, |Delta u| bound (each axis); inf: none (ch. 5, Sec. 5.2)
     z_min: float  # m
     z_max: float  # m
 
@@ -139,9 +139,10 @@ class CoverageNmpc:
         for u_k in inputs:
             res.append(ca.sqrt(2 * w_u) * u_k)
             res.append(ca.sqrt(2 * w_du) * (u_k - previous))
-            g.append(u_k - previous)
-            lbg.append(-self.limits.du_max * ca.DM.ones(3))
-            ubg.append(self.limits.du_max * ca.DM.ones(3))
+            if np.isfinite(self.limits.du_max):  # (4.7); ch. 5 omits it (Sec. 5.2)
+                g.append(u_k - previous)
+                lbg.append(-self.limits.du_max * ca.DM.ones(3))
+                ubg.append(self.limits.du_max * ca.DM.ones(3))
             previous = u_k
         g.append(states[2, :].T)
         lbg.append(self.limits.z_min * ca.DM.ones(self.n_p))

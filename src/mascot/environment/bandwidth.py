@@ -6,16 +6,34 @@ per node of a square grid (seeded) and either hold it over the cell ("nearest") 
 bilinearly between nodes ("linear", the default): with |u_z| <= 0.1 m/s a drone cannot follow
 steps of several metres between neighbouring cells, so a continuous field makes the altitude
 tracking claim of Fig. 4.6.6 testable while keeping the same marginal distribution at the nodes.
+
+The other profiles are exact functions of (x, y): the abrupt steps of Sec. 5.6.3 (`StepField`,
+Cases 1 and 2) and the Gaussian hotspots of Eq. (6.6) (`HotspotField`). `SampledField` pairs
+such a function with its values on grid nodes, so every swarm field offers the same two things:
+`field(x, y)` (kbit/s, vectorised) and `values[iy, ix]` on nodes `x0 + ix*cell_m`,
+`y0 + iy*cell_m` (the `bandwidth_grid` the traces store for plots).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
-__all__ = ["BandwidthField", "HotspotField", "reference_altitude"]
+__all__ = ["BandwidthField", "HotspotField", "SampledField", "StepField", "reference_altitude"]
+
+
+def _grid_nodes(
+    bounds: tuple[float, float, float, float], cell_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """x (nx,) and y (ny,) m of the nodes spaced `cell_m` from (xmin, ymin) that cover `bounds`
+    (the last node may lie beyond xmax, ymax)."""
+    xmin, ymin, xmax, ymax = bounds
+    nx = int(np.ceil((xmax - xmin) / cell_m)) + 1
+    ny = int(np.ceil((ymax - ymin) / cell_m)) + 1
+    return xmin + cell_m * np.arange(nx), ymin + cell_m * np.arange(ny)
 
 
 @dataclass(frozen=True)
@@ -40,11 +58,9 @@ class BandwidthField:
         interpolation: Literal["linear", "nearest"] = "linear",
     ) -> BandwidthField:
         """Uniform random values in [b_min, b_max] kbit/s on nodes covering `bounds` m."""
-        xmin, ymin, xmax, ymax = bounds
-        nx = int(np.ceil((xmax - xmin) / cell_m)) + 1
-        ny = int(np.ceil((ymax - ymin) / cell_m)) + 1
-        values = rng.uniform(b_min, b_max, size=(ny, nx))
-        return cls(values, float(xmin), float(ymin), float(cell_m), interpolation)
+        xs, ys = _grid_nodes(bounds, cell_m)
+        values = rng.uniform(b_min, b_max, size=(len(ys), len(xs)))
+        return cls(values, float(bounds[0]), float(bounds[1]), float(cell_m), interpolation)
 
     def __call__(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Bandwidth at points (x, y) m, kbit/s; points outside the grid take the border value."""
@@ -86,12 +102,107 @@ class HotspotField:
         return self.base + np.sum(np.asarray(self.peaks, dtype=float) * np.exp(-d2 / s2), axis=-1)
 
     def on_grid(self, bounds: tuple[float, float, float, float], cell_m: float) -> BandwidthField:
-        """The field sampled on grid nodes over `bounds` (for plots and the grid-based code)."""
+        """The field sampled on grid nodes over `bounds`, interpolated bilinearly between them
+        (an approximation; `SampledField.over` keeps the exact function instead)."""
+        grid = SampledField.over(self, bounds, cell_m)
+        return BandwidthField(grid.values, grid.x0, grid.y0, grid.cell_m)
+
+
+@dataclass(frozen=True)
+class StepField:
+    """Two bandwidth levels either side of a straight boundary, Sec. 5.6.3 Cases 1 and 2.
+
+    b(p) = low + (high - low) t(s), with s = n . (p_xy - p0) m the signed distance of p from the
+    boundary through `point` p0 whose unit `normal` n points to the `high` side. With
+    `transition_m` = 0, t is the thesis' abrupt step: 0 below, 1 above, 1/2 on the boundary
+    itself; with `transition_m` = w > 0, the linear ramp t = clip(1/2 + s / w, 0, 1), w m wide
+    and centred on the boundary. `low` and `high` in kbit/s; every value lies in [low, high].
+    """
+
+    low: float
+    high: float
+    point: tuple[float, float]
+    normal: tuple[float, float]
+    transition_m: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not np.isclose(np.hypot(*self.normal), 1.0):
+            raise ValueError(f"normal: must be a unit vector, got {self.normal}")
+        if self.transition_m < 0:
+            raise ValueError(f"transition_m: must be >= 0, got {self.transition_m}")
+
+    @classmethod
+    def diagonal(
+        cls,
+        bounds: tuple[float, float, float, float],
+        *,
+        low: float,
+        high: float,
+        transition_m: float = 0.0,
+    ) -> StepField:
+        """Case 1: `high` kbit/s above-left of the diagonal of `bounds` m from its lower-left to
+        its upper-right corner, `low` below-right of it."""
         xmin, ymin, xmax, ymax = bounds
-        xs = xmin + cell_m * np.arange(int(np.ceil((xmax - xmin) / cell_m)) + 1)
-        ys = ymin + cell_m * np.arange(int(np.ceil((ymax - ymin) / cell_m)) + 1)
+        w, h = xmax - xmin, ymax - ymin
+        d = np.hypot(w, h)
+        return cls(low, high, (xmin, ymin), (-h / d, w / d), transition_m)
+
+    @classmethod
+    def horizontal(
+        cls,
+        bounds: tuple[float, float, float, float],
+        *,
+        low: float,
+        high: float,
+        transition_m: float = 0.0,
+    ) -> StepField:
+        """Case 2: `high` kbit/s above the mid-height of `bounds` m, `low` below it."""
+        xmin, ymin, _, ymax = bounds
+        return cls(low, high, (xmin, (ymin + ymax) / 2.0), (0.0, 1.0), transition_m)
+
+    def __call__(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Bandwidth at points (x, y) m (any common shape), kbit/s."""
+        (px, py), (nx, ny) = self.point, self.normal
+        s = nx * (np.asarray(x, dtype=float) - px) + ny * (np.asarray(y, dtype=float) - py)
+        w = self.transition_m
+        if w == 0:
+            t = np.heaviside(s, 0.5)
+        else:  # (the inner clip keeps s / w finite however small w is)
+            t = np.clip(0.5 + np.clip(s, -w, w) / w, 0.0, 1.0)
+        # minimum: low + (high - low) may round one ulp above high.
+        return np.minimum(self.low + (self.high - self.low) * t, self.high)
+
+
+@dataclass(frozen=True)
+class SampledField:
+    """An exact bandwidth function kbit/s of (x, y) m, with its values on grid nodes for plots.
+
+    `field(x, y)` evaluates `function` exactly (never the samples); `values[iy, ix]` is
+    `function` at x = x0 + ix*cell_m, y = y0 + iy*cell_m, the nodes covering the bounds that
+    `BandwidthField` uses, stored by the traces as `bandwidth_grid`.
+    """
+
+    function: Callable[[np.ndarray, np.ndarray], np.ndarray]
+    values: np.ndarray
+    x0: float
+    y0: float
+    cell_m: float
+
+    @classmethod
+    def over(
+        cls,
+        function: Callable[[np.ndarray, np.ndarray], np.ndarray],
+        bounds: tuple[float, float, float, float],
+        cell_m: float,
+    ) -> SampledField:
+        """`function` with its samples on nodes spaced `cell_m` m covering `bounds` m."""
+        xs, ys = _grid_nodes(bounds, cell_m)
         gx, gy = np.meshgrid(xs, ys)
-        return BandwidthField(self(gx, gy), float(xmin), float(ymin), float(cell_m))
+        return cls(function, function(gx, gy), float(bounds[0]), float(bounds[1]), float(cell_m))
+
+    def __call__(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Bandwidth at points (x, y) m (any common shape), kbit/s."""
+        return self.function(x, y)
 
 
 def reference_altitude(

@@ -17,9 +17,15 @@ from matplotlib.collections import PolyCollection
 from matplotlib.colors import to_rgba
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
-from matplotlib.patches import Patch, Rectangle
+from matplotlib.patches import Patch
 
-from mascot.plots.swarm import COVERED_COLOR, LEADER_COLOR, _planar_limits, agent_colors
+from mascot.plots.swarm import (
+    COVERED_COLOR,
+    LEADER_COLOR,
+    _draw_area,
+    _planar_limits,
+    agent_colors,
+)
 from mascot.systems.grid.result import GridResult
 from mascot.systems.path_nmpc.result import SwarmResult
 
@@ -73,12 +79,7 @@ def _draw_static_view(
     """Draw what every frame shares: limits (m), target area, reference path and legend."""
     ax.set(xlim=xlim, ylim=ylim, aspect="equal", xlabel="x [m]", ylabel="y [m]")
     ax.grid(alpha=0.3)
-    xmin, ymin, xmax, ymax = result.area_bounds
-    ax.add_patch(
-        Rectangle(
-            (xmin, ymin), xmax - xmin, ymax - ymin, fill=False, edgecolor="0.4", linewidth=0.8
-        )
-    )
+    _draw_area(ax, result)
     ax.plot(*result.path_xy.T, color="k", linestyle="--", linewidth=1.0)
     handles = [
         Line2D([], [], color=LEADER_COLOR, linewidth=2.2, label="leader"),

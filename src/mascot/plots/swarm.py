@@ -1,5 +1,6 @@
 """Drawing helpers every swarm figure shares: agent colours (the leader blue), the covered
-area on a top view, and the planar limits of a mission (any `SwarmTrace`)."""
+area and the target area on a top view, and the planar limits of a mission (any
+`SwarmTrace`)."""
 
 from __future__ import annotations
 
@@ -59,6 +60,11 @@ def _draw_covered_2d(
             label="covered area" if j == 0 else None,
         )
         ax.add_patch(patch)
+
+
+def _draw_area(ax: Axes, result: SwarmTrace, label: str | None = None) -> None:
+    """Outline the target area's polygon (m) on a top view."""
+    ax.plot(*result.area_polygon.exterior.xy, color="0.4", linewidth=0.8, label=label, zorder=2)
 
 
 def _planar_limits(result: SwarmTrace, margin: float = 0.05) -> tuple[np.ndarray, np.ndarray]:

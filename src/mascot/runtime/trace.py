@@ -7,22 +7,31 @@ Agent 0 is the leader.
 
 from __future__ import annotations
 
-from dataclasses import MISSING, asdict, dataclass, fields
+import math
+from collections.abc import Callable
+from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
+import shapely
 
 __all__ = ["NpzTrace", "SwarmTrace"]
 
 _SCALARS = {"float": float, "bool": bool, "int": int, "str": str}
+# field -> (the older field it replaced, the conversion of that field's array)
+LegacyFields = dict[str, tuple[str, Callable[[np.ndarray], np.ndarray]]]
 
 
 class NpzTrace:
     """Save/read a frozen dataclass of arrays and scalars as an uncompressed `.npz` (no pickles).
 
-    A field missing from the file (a trace written before the field existed) takes its
-    default; without one the read fails with the field's name.
+    A field missing from the file (a trace written before the field existed) is converted
+    from the field it replaced (`LEGACY_FIELDS`) or takes its default; without either the
+    read fails with the field's name.
     """
+
+    LEGACY_FIELDS: ClassVar[LegacyFields] = {}
 
     def save(self, path: str | Path) -> None:
         np.savez(Path(path), **{k: np.asarray(v) for k, v in asdict(self).items()})
@@ -32,13 +41,21 @@ class NpzTrace:
         with np.load(Path(path), allow_pickle=False) as data:
             values = {}
             for f in fields(cls):
-                if f.name not in data.files:
-                    if f.default is MISSING and f.default_factory is MISSING:
-                        raise ValueError(f"{path}: the trace has no {f.name!r}")
-                    continue
-                cast = _SCALARS.get(f.type if isinstance(f.type, str) else f.type.__name__)
-                values[f.name] = cast(data[f.name]) if cast else data[f.name]
+                old, convert = cls.LEGACY_FIELDS.get(f.name, (None, None))
+                if f.name in data.files:
+                    cast = _SCALARS.get(f.type if isinstance(f.type, str) else f.type.__name__)
+                    values[f.name] = cast(data[f.name]) if cast else data[f.name]
+                elif old in data.files:
+                    values[f.name] = convert(data[old])
+                elif f.default is MISSING and f.default_factory is MISSING:
+                    raise ValueError(f"{path}: the trace has no {f.name!r}")
         return cls(**values)
+
+
+def _corners(bounds: np.ndarray) -> np.ndarray:
+    """(4, 2) m, the corners of the rectangle (xmin, ymin, xmax, ymax), counter-clockwise."""
+    xmin, ymin, xmax, ymax = bounds
+    return np.array([[xmin, ymin], [xmax, ymin], [xmax, ymax], [xmin, ymax]], dtype=float)
 
 
 @dataclass(frozen=True)
@@ -54,8 +71,12 @@ class SwarmTrace(NpzTrace):
     bandwidth : (T+1, N) kbit/s measured by each agent at its position
     path_ref : (T+1, 2) m, the leader's reference point on the path
     path_xy : (M, 2) m, the predefined path sampled densely (for plots)
-    area_bounds : (4,) m, (xmin, ymin, xmax, ymax) of the target area
+    area_vertices : (V, 2) m, the target area's polygon, counter-clockwise (not closed); a
+        trace written before it has `area_bounds` instead, read as the rectangle's corners
     bandwidth_grid : (ny, nx) kbit/s, bandwidth at the grid nodes (for plots)
+    bandwidth_cell_m : node spacing of `bandwidth_grid`, m, the nodes starting at the area's
+        (xmin, ymin) (the last ones may lie beyond xmax, ymax); nan in a trace written before
+        it existed
     messages_sent, bytes_sent : (N,) int, what each agent sent over the run
     exchange_rounds : (T,) int, exchange rounds the executor ran in each step
     ts_s : control period, s
@@ -70,7 +91,7 @@ class SwarmTrace(NpzTrace):
     bandwidth: np.ndarray
     path_ref: np.ndarray
     path_xy: np.ndarray
-    area_bounds: np.ndarray
+    area_vertices: np.ndarray
     bandwidth_grid: np.ndarray
     messages_sent: np.ndarray
     bytes_sent: np.ndarray
@@ -79,6 +100,19 @@ class SwarmTrace(NpzTrace):
     aperture_deg: float
     r_safe_m: float
     mission_complete: bool
+    bandwidth_cell_m: float = field(default=math.nan, kw_only=True)
+
+    LEGACY_FIELDS: ClassVar[LegacyFields] = {"area_vertices": ("area_bounds", _corners)}
+
+    @property
+    def area_polygon(self) -> shapely.Polygon:
+        """The target area, m."""
+        return shapely.Polygon(self.area_vertices)
+
+    @property
+    def area_bounds(self) -> np.ndarray:
+        """(4,) m, (xmin, ymin, xmax, ymax) of the target area."""
+        return np.array(self.area_polygon.bounds)
 
     @property
     def n_agents(self) -> int:

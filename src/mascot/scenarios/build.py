@@ -5,14 +5,16 @@ field, and the geometric checks on them (each raises `ConfigError` naming the ke
 from __future__ import annotations
 
 import numpy as np
+import shapely
 
-from mascot.environment.bandwidth import BandwidthField
+from mascot.environment.bandwidth import BandwidthField, HotspotField, SampledField, StepField
 from mascot.errors import ConfigError
 from mascot.planners.paths import ArcLengthPath, road_path, semicircle_path, sine_path
 from mascot.scenarios.schema import RoadPath, SemicirclePath, SinePath
 
 __all__ = [
     "area_bounds",
+    "area_polygon",
     "build_field",
     "build_path",
     "check_path",
@@ -39,36 +41,62 @@ def build_path(cfg: SinePath | SemicirclePath | RoadPath) -> ArcLengthPath:
 
 def area_bounds(sc) -> tuple[float, float, float, float]:
     """(xmin, ymin, xmax, ymax) m of a swarm scenario's target area."""
-    return (0.0, 0.0, sc.area.width_m, sc.area.height_m)
+    return sc.area.bounds
 
 
-def build_field(sc) -> BandwidthField:
-    """The bandwidth field of a swarm scenario: drawn from `seed` alone, so scenarios of any
-    strategy with the same seed, area and bandwidth keys fly over the same field."""
-    return BandwidthField.uniform_random(
-        area_bounds(sc),
-        cell_m=sc.bandwidth.cell_m,
-        b_min=sc.bandwidth.min_kbps,
-        b_max=sc.bandwidth.max_kbps,
-        rng=np.random.default_rng(sc.seed),
-        interpolation=sc.bandwidth.interpolation,
-    )
+def area_polygon(sc) -> shapely.Polygon:
+    """The target area of a swarm scenario, m (counter-clockwise)."""
+    return sc.area.polygon
 
 
-def inside_area(xy: np.ndarray, bounds: tuple[float, float, float, float]) -> np.ndarray:
-    xmin, ymin, xmax, ymax = bounds
-    return (xy[:, 0] >= xmin) & (xy[:, 0] <= xmax) & (xy[:, 1] >= ymin) & (xy[:, 1] <= ymax)
+def build_field(sc) -> BandwidthField | SampledField:
+    """The bandwidth field (kbit/s) of a swarm scenario, by `bandwidth.kind` over the area's
+    bounding box: `uniform` is drawn from `seed` alone (Sec. 4.6), so scenarios of any strategy
+    with the same seed, area and bandwidth keys fly over the same field; `diagonal`,
+    `horizontal` (Sec. 5.6.3) and `hotspots` (Eq. (6.6)) are exact functions, sampled on nodes
+    `cell_m` apart only for the plots."""
+    b, bounds = sc.bandwidth, area_bounds(sc)
+    if b.kind == "uniform":
+        return BandwidthField.uniform_random(
+            bounds,
+            cell_m=b.cell_m,
+            b_min=b.min_kbps,
+            b_max=b.max_kbps,
+            rng=np.random.default_rng(sc.seed),
+            interpolation=b.interpolation,
+        )
+    if b.kind == "hotspots":
+        function = HotspotField(
+            base=b.min_kbps,
+            centres=np.array([(h.x_m, h.y_m) for h in b.hotspots], dtype=float).reshape(-1, 2),
+            peaks=np.array([h.peak_kbps for h in b.hotspots], dtype=float),
+            sigmas=np.array([h.sigma_m for h in b.hotspots], dtype=float),
+        )
+    else:
+        step = StepField.diagonal if b.kind == "diagonal" else StepField.horizontal
+        function = step(bounds, low=b.min_kbps, high=b.max_kbps, transition_m=b.transition_m)
+    return SampledField.over(function, bounds, b.cell_m)
+
+
+def inside_area(xy: np.ndarray, area: shapely.Polygon) -> np.ndarray:
+    """(P,) bool: each point of `xy` ((P, 2) m) lies in the area or on its boundary."""
+    return shapely.intersects_xy(area, xy[:, 0], xy[:, 1])
 
 
 def check_path(sc) -> ArcLengthPath:
     """The scenario's path, after checking it lies inside the area."""
     path = build_path(sc.path)
-    outside = ~inside_area(path.xy, area_bounds(sc))
+    outside = ~inside_area(path.xy, area_polygon(sc))
     if outside.any():
         x, y = path.xy[np.argmax(outside)]
+        a = sc.area
+        area, remedy = (
+            (f"[0, {a.width_m}] x [0, {a.height_m}] m", "enlarge area.width_m/area.height_m")
+            if a.vertices is None
+            else ("given by area.vertices", "change area.vertices")
+        )
         raise ConfigError(
-            f"path: leaves the area [0, {sc.area.width_m}] x [0, {sc.area.height_m}] m "
-            f"(at x={x:.1f}, y={y:.1f}); move the path or enlarge area.width_m/area.height_m"
+            f"path: leaves the area {area} (at x={x:.1f}, y={y:.1f}); move the path or {remedy}"
         )
     return path
 

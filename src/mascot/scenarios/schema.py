@@ -11,7 +11,17 @@ from __future__ import annotations
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+import shapely
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    SerializerFunctionWrapHandler,
+    field_validator,
+    model_serializer,
+    model_validator,
+)
+from shapely.geometry.polygon import orient
 
 __all__ = [
     "MAX_AGENT_STEPS",
@@ -19,6 +29,7 @@ __all__ = [
     "AltitudeConfig",
     "AreaConfig",
     "BandwidthConfig",
+    "BandwidthHotspot",
     "CameraConfig",
     "OutputConfig",
     "PathConfig",
@@ -76,17 +87,102 @@ class SimulationConfig(_Strict):
 
 
 class AreaConfig(_Strict):
-    """Rectangular target area [0, width] x [0, height], m."""
+    """The target area, m: the polygon `vertices`, or the rectangle [0, width] x [0, height].
+
+    `vertices` lists the corners in order around the boundary (either sense, not closed); the
+    polygon must be simple (no self-intersection) with a positive area. `width_m`/`height_m`
+    are the rectangle shorthand and may not be given along with `vertices`.
+    """
 
     width_m: Positive = 160.0
     height_m: Positive = 100.0
+    vertices: list[tuple[float, float]] | None = None
+
+    @field_validator("vertices")
+    @classmethod
+    def _simple_polygon(
+        cls, v: list[tuple[float, float]] | None
+    ) -> list[tuple[float, float]] | None:
+        if v is None:
+            return v
+        if len(v) < 3:
+            raise ValueError(f"area.vertices: a polygon needs at least 3 vertices, got {len(v)}")
+        if shapely.MultiPoint(v).convex_hull.area == 0:
+            raise ValueError("area.vertices: must enclose a positive area, got vertices on a line")
+        polygon = shapely.Polygon(v)
+        if not polygon.is_valid:
+            raise ValueError(
+                "area.vertices: must be a simple polygon listed in order around its boundary, "
+                f"got a self-intersecting one ({shapely.is_valid_reason(polygon)})"
+            )
+        return v
+
+    @model_validator(mode="after")
+    def _one_form(self) -> AreaConfig:
+        given = [f"area.{k}" for k in ("width_m", "height_m") if k in self.model_fields_set]
+        if self.vertices is not None and given:
+            raise ValueError(
+                "area.vertices: give either the polygon or the rectangle shorthand "
+                f"area.width_m/area.height_m, not both (got {' and '.join(given)})"
+            )
+        return self
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler: SerializerFunctionWrapHandler) -> dict[str, object]:
+        """A polygon area dumps without the shorthand's defaults, so its dump validates."""
+        data = handler(self)
+        if self.vertices is not None:
+            data.pop("width_m", None)
+            data.pop("height_m", None)
+        return data
+
+    @property
+    def polygon(self) -> shapely.Polygon:
+        """The area as a counter-clockwise polygon, m; the shorthand's corners are (0, 0),
+        (width, 0), (width, height), (0, height)."""
+        w, h = self.width_m, self.height_m
+        return orient(shapely.Polygon(self.vertices or [(0.0, 0.0), (w, 0.0), (w, h), (0.0, h)]))
+
+    @property
+    def vertices_array(self) -> np.ndarray:
+        """(V, 2) m, the polygon's vertices counter-clockwise (not closed)."""
+        return np.asarray(self.polygon.exterior.coords)[:-1]
+
+    @property
+    def bounds(self) -> tuple[float, float, float, float]:
+        """(xmin, ymin, xmax, ymax) m of the area."""
+        return tuple(float(b) for b in self.polygon.bounds)
+
+
+class BandwidthHotspot(_Strict):
+    """One Gaussian hotspot of Eq. (6.6) for `bandwidth.kind = "hotspots"`: centre (x_m, y_m) m,
+    `peak_kbps` kbit/s added to the base at the centre, width `sigma_m` m."""
+
+    x_m: float
+    y_m: float
+    peak_kbps: Positive
+    sigma_m: Positive
 
 
 class BandwidthConfig(_Strict):
+    """The swarm's bandwidth profile, kbit/s (docs/scenarios.md lists which `kind` reads which
+    key): `uniform` random values on grid nodes (Sec. 4.6), the abrupt steps of Sec. 5.6.3
+    (`diagonal` Case 1, `horizontal` Case 2; ramped over `transition_m` m if > 0), or Gaussian
+    `hotspots` over the base `min_kbps` (Eq. (6.6)). `min_kbps`/`max_kbps` are also the b_min,
+    b_max of the altitude map (4.19). `cell_m` spaces the random nodes of `uniform` and, for
+    the other kinds, only the nodes the plots draw."""
+
+    kind: Literal["uniform", "diagonal", "horizontal", "hotspots"] = "uniform"
     min_kbps: Positive = 500.0
     max_kbps: Positive = 5000.0
     cell_m: Positive = 25.0
     interpolation: Literal["linear", "nearest"] = "linear"
+    transition_m: NonNegative = 0.0
+    # Placed for the default 160 x 100 m area: the first brings the peak to max_kbps.
+    hotspots: list[BandwidthHotspot] = [
+        BandwidthHotspot(x_m=40.0, y_m=65.0, peak_kbps=4500.0, sigma_m=25.0),
+        BandwidthHotspot(x_m=120.0, y_m=30.0, peak_kbps=3000.0, sigma_m=20.0),
+    ]
 
     @model_validator(mode="after")
     def _order(self) -> BandwidthConfig:

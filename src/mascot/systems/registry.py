@@ -7,8 +7,9 @@ from mascot.systems import System
 from mascot.systems.et_dmpc import SYSTEM as ET_DMPC
 from mascot.systems.grid import SYSTEM as GRID
 from mascot.systems.microgrid import SYSTEM as MICROGRID
+from mascot.systems.online_planner import SYSTEM as ONLINE_PLANNER
 from mascot.systems.path_nmpc import SYSTEM as PATH_NMPC
 
 __all__ = ["SYSTEMS"]
 
-SYSTEMS: tuple[System, ...] = (PATH_NMPC, ET_DMPC, GRID, MICROGRID)
+SYSTEMS: tuple[System, ...] = (PATH_NMPC, ONLINE_PLANNER, ET_DMPC, GRID, MICROGRID)

@@ -11,7 +11,7 @@ import numpy as np
 
 from mascot.planners.grid_formation import GridLayout
 from mascot.planners.rendezvous import assign_cells, random_start
-from mascot.scenarios.build import area_bounds, build_field, check_path, check_start_separation
+from mascot.scenarios.build import build_field, check_path, check_start_separation
 from mascot.systems.grid.mission import GridMission
 from mascot.systems.grid.schema import SwarmGridScenario
 
@@ -49,7 +49,7 @@ def build_grid_mission(sc: SwarmGridScenario) -> GridMission:
         max_time=sc.simulation.max_time_s,
         aperture_deg=sc.camera.aperture_deg,
         r_safe=g.r_safe_m,
-        area_bounds=area_bounds(sc),
+        area_vertices=sc.area.vertices_array,
         rendezvous_speed=g.rendezvous_speed_mps,
         rendezvous_tolerance=g.rendezvous_tolerance_m,
     )

@@ -25,8 +25,7 @@ def grid_metrics(result: GridResult, *, sample_s: float) -> dict[str, object]:
     pos = result.positions[k0:]
     _, sampled = mission_samples(result, sample_s)
     covered = swept_area(sampled, aperture_deg=aperture)
-    xmin, ymin, xmax, ymax = result.area_bounds
-    target = shapely.box(xmin, ymin, xmax, ymax)
+    target = result.area_polygon
     disconnected, holes = coverage_gaps(pos, aperture_deg=aperture)
     gap = disconnected | holes
     cp = circularity(sampled, aperture_deg=aperture)

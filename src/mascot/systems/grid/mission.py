@@ -49,7 +49,7 @@ class GridMission:
     max_time: float  # s of mission (the rendezvous comes on top)
     aperture_deg: float
     r_safe: float
-    area_bounds: tuple[float, float, float, float]
+    area_vertices: np.ndarray  # (V, 2) m, the target area's polygon, counter-clockwise
     rendezvous_start: np.ndarray | None = None  # (N, 2) m, agent a starts here for cell a
     rendezvous_speed: float = 0.5  # m/s of the longest line's reference
     rendezvous_tolerance: float = 0.1  # m (and m/s): every agent at its cell, nearly at rest
@@ -152,7 +152,7 @@ class GridMission:
             path_ref=np.vstack([leader["carrot"].reshape(-1, 2), last_ref]),
             cells=self.layout.cells.copy(),
             path_xy=self.path.xy[np.linspace(0, len(self.path.xy) - 1, 1000).astype(int)],
-            area_bounds=np.array(self.area_bounds, dtype=float),
+            area_vertices=np.array(self.area_vertices, dtype=float),
             bandwidth_grid=self.field.values,
             rendezvous_start=np.asarray(start_xy, dtype=float),
             messages_sent=trace.messages_sent,

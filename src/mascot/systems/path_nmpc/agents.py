@@ -23,7 +23,7 @@ would take from the true positions.
 from __future__ import annotations
 
 import time
-from typing import NamedTuple
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
@@ -36,7 +36,14 @@ from mascot.runtime.agent import Post, StepOutput
 from mascot.runtime.messages import Message
 from mascot.runtime.records import PlanMsg, RiskMsg, StateMsg, SwarmStateMsg
 
-__all__ = ["CoverageAgent", "FollowerAgent", "LeaderAgent", "Measurement"]
+__all__ = [
+    "CoverageAgent",
+    "FollowerAgent",
+    "LeaderAgent",
+    "LeaderReference",
+    "Measurement",
+    "PathReference",
+]
 
 _WAIT = StepOutput(None, [], {})
 
@@ -158,8 +165,46 @@ class CoverageAgent:
         )
 
 
+class LeaderReference(Protocol):
+    """Where the leader's reference X-bar comes from: a predefined path (ch. 4) or the online
+    coverage planner (ch. 5)."""
+
+    def reset(self) -> None:
+        """Forget a previous run."""
+
+    def horizon(self, k: int, swarm: np.ndarray, recovery: bool) -> np.ndarray:
+        """X-bar(t+1..t+Np), (Np, 2) m, from the swarm's positions (N, 3) m as the leader
+        knows them (its own measured, the others' broadcast this sample)."""
+
+    def advance(self, recovery: bool) -> dict:
+        """Move on after the sample (held in recovery); the trace's info, with "done" (the
+        mission is complete)."""
+
+
+class PathReference:
+    """The ch. 4 reference: a point advancing at `speed` m/s along a predefined path."""
+
+    def __init__(self, path: ArcLengthPath, speed: float, ts: float, n_p: int) -> None:
+        self.path = path
+        self.speed = speed
+        self.ts = ts
+        self.n_p = n_p
+
+    def reset(self) -> None:
+        self.sigma = 0.0  # m, arc length of the leader's reference on the path
+
+    def horizon(self, k: int, swarm: np.ndarray, recovery: bool) -> np.ndarray:
+        return self.path.point(self.sigma + self.speed * self.ts * np.arange(1, self.n_p + 1))
+
+    def advance(self, recovery: bool) -> dict:
+        if not recovery:  # the leader holds its path progress in recovery (J_1,S)
+            self.sigma = min(self.sigma + self.speed * self.ts, self.path.length)
+        at_end = self.sigma >= self.path.length
+        return {"path_point": self.path.point(self.sigma), "at_end": at_end}
+
+
 class LeaderAgent(CoverageAgent):
-    """Agent 0: tracks the predefined path (J_1,T (4.9)) and decides the swarm state."""
+    """Agent 0: tracks its reference (J_1,T (4.9)) and decides the swarm state."""
 
     def __init__(
         self,
@@ -167,28 +212,40 @@ class LeaderAgent(CoverageAgent):
         controller: CoverageNmpc,
         weights: dict[str, np.ndarray],
         *,
-        path: ArcLengthPath,
-        path_speed: float,
+        reference: LeaderReference,
         enter_ratio: float,
         exit_ratio: float,
+        stall_steps: int | None = None,
         **kw,
     ) -> None:
         super().__init__(0, n_agents, controller, weights, **kw)
-        self.path = path
-        self.path_speed = path_speed
+        self.reference = reference
         self.enter_ratio = enter_ratio
         self.exit_ratio = exit_ratio
+        self.stall_steps = stall_steps  # end a recovery after this many samples caught up
 
     def reset(self, seed: int) -> None:
         super().reset(seed)
-        self.sigma = 0.0  # m, arc length of the leader's reference on the path
+        self.reference.reset()
         self._risks: list[float] = []
+        self._caught_up = 0  # samples in recovery with every ratio at most enter_ratio
 
     def _receive(self, m: Message) -> None:
         if isinstance(m, RiskMsg):
             self._risks.append(m.ratio)
         else:
             super()._receive(m)
+
+    def _swarm_state(self, worst: float) -> bool:
+        """Recovery (True) or tracking from the worst reported ratio, with hysteresis (Sec.
+        4.3) and the optional stall exit (`RecoveryConfig.stall_s`)."""
+        if not self.recovery:
+            return worst > self.enter_ratio
+        self._caught_up = self._caught_up + 1 if worst <= self.enter_ratio else 0
+        if self.stall_steps is not None and self._caught_up >= self.stall_steps:
+            self._caught_up = 0
+            return False
+        return worst >= self.exit_ratio
 
     def step(self, t: float, measurement: Measurement, inbox: list[Message]) -> StepOutput:
         r = self._next_round(t)
@@ -199,21 +256,15 @@ class LeaderAgent(CoverageAgent):
             return StepOutput(None, self._broadcast(k, measurement.position), {})
         if r == 1:
             return _WAIT
-        worst = max(self._risks, default=0.0)
-        self.recovery = worst > self.enter_ratio if not self.recovery else worst >= self.exit_ratio
+        self.recovery = self._swarm_state(max(self._risks, default=0.0))
         state = "recovery" if self.recovery else "tracking"
-        ctrl = self.controller
-        horizon = self.sigma + self.path_speed * ctrl.ts * np.arange(1, ctrl.n_p + 1)
+        self._pos[0] = measurement.position
+        ref = self.reference.horizon(k, self._pos, self.recovery)
         z_ref = self._z_ref(measurement.bandwidth)
-        p = ctrl.parameters(
-            measurement.position, z_ref, self.weights[state], path_ref=self.path.point(horizon)
-        )
+        ctrl = self.controller
+        p = ctrl.parameters(measurement.position, z_ref, self.weights[state], path_ref=ref)
         out = self._decide(k, measurement, p, z_ref, {})
-        if not self.recovery:  # the leader holds its path progress in recovery (J_1,S)
-            self.sigma = min(self.sigma + self.path_speed * ctrl.ts, self.path.length)
-        out.info.update(
-            path_point=self.path.point(self.sigma), at_end=self.sigma >= self.path.length
-        )
+        out.info.update(self.reference.advance(self.recovery))
         return StepOutput(out.command, [Post(SwarmStateMsg(0, k, self.recovery))], out.info)
 
 

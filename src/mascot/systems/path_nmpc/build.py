@@ -16,17 +16,28 @@ from mascot.errors import ConfigError
 from mascot.models.dynamics import SingleIntegrator
 from mascot.planners.paths import ArcLengthPath
 from mascot.scenarios.build import (
-    area_bounds,
+    area_polygon,
     build_field,
     check_path,
     check_start_separation,
     inside_area,
 )
-from mascot.systems.path_nmpc.agents import FollowerAgent, LeaderAgent
+from mascot.systems.path_nmpc.agents import (
+    CoverageAgent,
+    FollowerAgent,
+    LeaderAgent,
+    LeaderReference,
+    PathReference,
+)
 from mascot.systems.path_nmpc.mission import SwarmMission
 from mascot.systems.path_nmpc.schema import SwarmPathScenario
 
-__all__ = ["build_swarm_mission", "check_geometry", "initial_positions"]
+__all__ = [
+    "build_swarm_mission",
+    "check_geometry",
+    "initial_positions",
+    "leader_follower_agents",
+]
 
 
 def initial_positions(
@@ -46,12 +57,11 @@ def initial_positions(
 
 def check_geometry(sc: SwarmPathScenario) -> tuple[ArcLengthPath, np.ndarray]:
     """The path and the start positions, after checking both lie inside the area."""
-    bounds = area_bounds(sc)
     path = check_path(sc)
     pos0 = initial_positions(
         path, sc.swarm.n_agents, spacing=sc.swarm.initial_spacing_m, z0=sc.swarm.initial_altitude_m
     )
-    if not inside_area(pos0[:, :2], bounds).all():
+    if not inside_area(pos0[:, :2], area_polygon(sc)).all():
         raise ConfigError(
             "swarm.initial_spacing_m: followers would start outside the area; "
             "reduce it or move the path's start inside"
@@ -62,20 +72,23 @@ def check_geometry(sc: SwarmPathScenario) -> tuple[ArcLengthPath, np.ndarray]:
     return path, pos0
 
 
-def build_swarm_mission(sc: SwarmPathScenario) -> SwarmMission:
-    """Wire a ch. 4 mission from its scenario; raises ConfigError for geometric misfits."""
-    path, pos0 = check_geometry(sc)
-    bounds = area_bounds(sc)
+def leader_follower_agents(
+    sc, model: SingleIntegrator, reference: LeaderReference
+) -> tuple[list[CoverageAgent], np.ndarray]:
+    """The agents of a leader-follower swarm (ch. 4, and ch. 5 with another `reference`) and
+    the actuation graph's edges (E, 2), from the scenario's nmpc, swarm, camera, altitude,
+    bandwidth, recovery and safety sections. `nmpc.du_max_mps` None means no (4.7) rows
+    (Sec. 5.2); the safety filter then brakes within one sample."""
     n = sc.swarm.n_agents
     nm, tan_half = sc.nmpc, float(np.tan(np.deg2rad(sc.camera.aperture_deg) / 2))
     z_min, z_max = sc.altitude.z_min_m, sc.altitude.z_max_m
+    du_max = np.inf if nm.du_max_mps is None else nm.du_max_mps
 
     def limits(uxy: float) -> AgentLimits:
         return AgentLimits(
-            uxy_max=uxy, uz_max=nm.uz_max_mps, du_max=nm.du_max_mps, z_min=z_min, z_max=z_max
+            uxy_max=uxy, uz_max=nm.uz_max_mps, du_max=du_max, z_min=z_min, z_max=z_max
         )
 
-    model = SingleIntegrator(sc.simulation.ts_s)  # the plant and every NMPC's prediction
     controllers = [
         CoverageNmpc(
             index=i,
@@ -94,7 +107,6 @@ def build_swarm_mission(sc: SwarmPathScenario) -> SwarmMission:
         for i in range(n)
     ]
     adjacency = actuation_graph(n, kind=sc.swarm.actuation_graph)
-    edges = np.argwhere(np.triu(adjacency) > 0)
     weights = {
         f"{role}_{state}": np.array(
             [getattr(getattr(nm.weights, f"{role}_{state}"), name, 0.0) for name in names]
@@ -103,8 +115,10 @@ def build_swarm_mission(sc: SwarmPathScenario) -> SwarmMission:
         for state in ("tracking", "recovery")
     }  # a weight a cost does not have (w_p in J_1,S, w_f in J_i,T, ...) is 0
     b_range = (sc.bandwidth.min_kbps, sc.bandwidth.max_kbps)
+    # Without (4.7) an agent can stop within one sample, and the filter brakes at once.
+    brake = du_max if np.isfinite(du_max) else 2 * nm.follower_uxy_max_mps
     safety = (
-        SafetyFilter(distance=2 * nm.r_safe_m, du_max=nm.du_max_mps, ts=sc.simulation.ts_s)
+        SafetyFilter(distance=2 * nm.r_safe_m, du_max=brake, ts=sc.simulation.ts_s)
         if sc.safety.filter
         else None
     )
@@ -118,10 +132,12 @@ def build_swarm_mission(sc: SwarmPathScenario) -> SwarmMission:
             n,
             controllers[0],
             role("leader"),
-            path=path,
-            path_speed=sc.path_speed_mps,
+            reference=reference,
             enter_ratio=1.0 - sc.recovery.enter_overlap,
             exit_ratio=1.0 - sc.recovery.exit_overlap,
+            stall_steps=None
+            if sc.recovery.stall_s is None
+            else max(1, round(sc.recovery.stall_s / sc.simulation.ts_s)),
             **shared,
         )
     ] + [
@@ -136,6 +152,18 @@ def build_swarm_mission(sc: SwarmPathScenario) -> SwarmMission:
         )
         for i in range(1, n)
     ]
+    return agents, np.argwhere(np.triu(adjacency) > 0)
+
+
+def build_swarm_mission(sc: SwarmPathScenario) -> SwarmMission:
+    """Wire a ch. 4 mission from its scenario; raises ConfigError for geometric misfits."""
+    path, pos0 = check_geometry(sc)
+    nm = sc.nmpc
+    model = SingleIntegrator(sc.simulation.ts_s)  # the plant and every NMPC's prediction
+    reference = PathReference(path, sc.path_speed_mps, sc.simulation.ts_s, nm.np)
+    agents, edges = leader_follower_agents(sc, model, reference)
+    b_range = (sc.bandwidth.min_kbps, sc.bandwidth.max_kbps)
+    z_min, z_max = sc.altitude.z_min_m, sc.altitude.z_max_m
     return SwarmMission(
         agents=agents,
         model=model,
@@ -148,5 +176,5 @@ def build_swarm_mission(sc: SwarmPathScenario) -> SwarmMission:
         max_time=sc.simulation.max_time_s,
         aperture_deg=sc.camera.aperture_deg,
         r_safe=nm.r_safe_m,
-        area_bounds=bounds,
+        area_vertices=sc.area.vertices_array,
     )

@@ -4,7 +4,6 @@ the `SwarmResult` (keys documented in docs/scenarios.md)."""
 from __future__ import annotations
 
 import numpy as np
-import shapely
 
 from mascot.metrics.communication import communication_metrics
 from mascot.metrics.coverage import (
@@ -23,8 +22,7 @@ __all__ = ["swarm_metrics"]
 def swarm_metrics(result: SwarmResult, *, transient_s: float) -> dict[str, object]:
     """Metrics of a ch. 4 mission (see docs/scenarios.md for the meaning of each key)."""
     covered = covered_region(result)
-    xmin, ymin, xmax, ymax = result.area_bounds
-    area = shapely.box(xmin, ymin, xmax, ymax)
+    area = result.area_polygon
     err = result.positions[:, :, 2] - result.z_ref
     after = result.time >= transient_s
     tan_half = np.tan(np.deg2rad(result.aperture_deg) / 2)

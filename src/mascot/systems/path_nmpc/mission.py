@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -34,7 +35,7 @@ class SwarmMission:
 
     agents: list[CoverageAgent]  # leader first
     model: SingleIntegrator
-    path: ArcLengthPath
+    path: ArcLengthPath | None  # None: a subclass plans the reference online (ch. 5)
     field: BandwidthField
     initial_positions: np.ndarray  # (N, 3) m
     actuation_edges: np.ndarray  # (E, 2) agent indices
@@ -43,8 +44,9 @@ class SwarmMission:
     max_time: float
     aperture_deg: float
     r_safe: float
-    area_bounds: tuple[float, float, float, float]
+    area_vertices: np.ndarray  # (V, 2) m, the target area's polygon, counter-clockwise
     goal_tolerance: float = 1.0  # m, leader distance to the path's end that completes it
+    result_type: ClassVar[type[SwarmResult]] = SwarmResult
 
     def run(self, progress: ProgressCallback | None = None) -> SwarmResult:
         """Simulate until the leader reaches the path's end or `max_time`; return the trace.
@@ -70,15 +72,28 @@ class SwarmMission:
         executor = LockstepExecutor(
             self.agents, plant, sense, ts=self.model.ts, transport=transport
         )
-        end = self.path.end
-
-        def stop(k: int, states: np.ndarray, info: list[dict]) -> bool:
-            leader = info[0]
-            return leader["at_end"] and np.linalg.norm(states[0, :2] - end) <= self.goal_tolerance
-
         steps = int(round(self.max_time / self.model.ts))
-        trace = executor.run(steps, stop=stop, progress=progress, record_calls=record_calls)
+        trace = executor.run(steps, stop=self._stop, progress=progress, record_calls=record_calls)
         return self._result(trace), trace
+
+    def _stop(self, k: int, states: np.ndarray, info: list[dict]) -> bool:
+        """The mission is complete: the leader reached the path's end."""
+        leader, end = info[0], self.path.end
+        return leader["at_end"] and np.linalg.norm(states[0, :2] - end) <= self.goal_tolerance
+
+    def _reference(self, trace: ExecutorTrace) -> dict[str, np.ndarray]:
+        """The result's `path_ref` (the leader's reference at every sample) and `path_xy`."""
+        leader = trace.agent_info[0]
+        return {
+            "path_ref": np.vstack(
+                [self.path.point(0.0), leader.get("path_point", np.zeros((0, 2)))]
+            ),
+            "path_xy": self.path.xy[np.linspace(0, len(self.path.xy) - 1, 1000).astype(int)],
+        }
+
+    def _extra(self, trace: ExecutorTrace) -> dict:
+        """Fields a subclass's result adds (none here)."""
+        return {}
 
     def _result(self, trace: ExecutorTrace) -> SwarmResult:
         n, t_count = len(self.agents), len(trace.states)
@@ -89,7 +104,6 @@ class SwarmMission:
         info |= {
             k: trace.info.get(k, empty).astype(bool) for k in ("solver_failed", "safety_active")
         }
-        leader = trace.agent_info[0]
         z_ref = reference_altitude(
             bandwidth,
             b_min=self.b_range[0],
@@ -97,19 +111,17 @@ class SwarmMission:
             z_min=self.z_range[0],
             z_max=self.z_range[1],
         )
-        return SwarmResult(
+        return self.result_type(
             time=self.model.ts * np.arange(t_count),
             positions=trace.states,
             inputs=trace.commands,
             z_ref=z_ref,
             bandwidth=bandwidth,
             recovery=info["recovery"][:, 0].astype(bool),
-            path_ref=np.vstack([self.path.point(0.0), leader.get("path_point", np.zeros((0, 2)))]),
             solve_ms=info["solve_ms"],
             solver_failed=info["solver_failed"],
             safety_active=info["safety_active"],
-            path_xy=self.path.xy[np.linspace(0, len(self.path.xy) - 1, 1000).astype(int)],
-            area_bounds=np.array(self.area_bounds, dtype=float),
+            area_vertices=np.array(self.area_vertices, dtype=float),
             bandwidth_grid=self.field.values,
             actuation_edges=np.asarray(self.actuation_edges, dtype=int).reshape(-1, 2),
             messages_sent=trace.messages_sent,
@@ -119,4 +131,6 @@ class SwarmMission:
             aperture_deg=self.aperture_deg,
             r_safe_m=self.r_safe,
             mission_complete=trace.stopped,
+            **self._reference(trace),
+            **self._extra(trace),
         )

@@ -23,6 +23,7 @@ from mascot.plots.files import save_figures
 from mascot.plots.swarm import (
     COVERED_COLOR,
     LEADER_COLOR,
+    _draw_area,
     _draw_covered_2d,
     _planar_limits,
     _polygons,
@@ -175,7 +176,8 @@ def _plot_planar_trajectories(ax: Axes, result: SwarmResult) -> None:
 
 
 def plot_coverage_2d(result: SwarmResult, covered: BaseGeometry | None = None) -> Figure:
-    """Top view: bandwidth map (kbit/s), covered area (gray), path (dashed) and trajectories."""
+    """Top view: bandwidth map (kbit/s), covered area (gray), target area (outline), path
+    (dashed) and trajectories."""
     fig = Figure(figsize=(9.0, 6.5), layout="constrained")
     ax = fig.add_subplot()
     image = ax.imshow(
@@ -188,6 +190,7 @@ def plot_coverage_2d(result: SwarmResult, covered: BaseGeometry | None = None) -
     )
     fig.colorbar(image, ax=ax, label="available bandwidth [kbit/s]", shrink=0.85)
     _draw_covered_2d(ax, covered, alpha=0.45)
+    _draw_area(ax, result, label="target area")
     _plot_planar_trajectories(ax, result)
     ax.plot(
         *result.path_xy.T,

@@ -109,10 +109,15 @@ class RecoveryConfig(_Strict):
     stop overlapping). The swarm enters recovery when some overlap drops below `enter_overlap`
     and returns to tracking when every overlap is back above `exit_overlap` (hysteresis), the
     band photogrammetry asks of frames to be stitched.
+
+    `stall_s` (beyond the thesis; None: off) also ends a recovery once every overlap has stayed
+    at or above `enter_overlap` for that long: a follower held off by others at the collision
+    distance can rest inside the hysteresis band, and the leader would wait for ever.
     """
 
     enter_overlap: Annotated[float, Field(ge=0, lt=1)] = 0.35
     exit_overlap: Annotated[float, Field(gt=0, lt=1)] = 0.5
+    stall_s: Positive | None = None
 
     @model_validator(mode="after")
     def _hysteresis(self) -> RecoveryConfig:

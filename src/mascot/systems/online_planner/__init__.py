@@ -1,0 +1,62 @@
+"""Thesis ch. 5: a leader-follower swarm whose leader plans its path online to cover a convex
+target area."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from mascot.systems import ProgressCallback, Runner, System, animate_swarm
+from mascot.systems.online_planner.result import CoverageResult
+from mascot.systems.online_planner.schema import OnlineCoverageScenario
+
+__all__ = ["SYSTEM"]
+
+
+def _check(sc: OnlineCoverageScenario) -> None:
+    from mascot.systems.online_planner.build import check_scenario
+
+    check_scenario(sc)
+
+
+def _simulate(sc: OnlineCoverageScenario, progress: ProgressCallback | None):
+    from mascot.systems.online_planner.build import build_coverage_mission
+    from mascot.systems.online_planner.metrics import coverage_metrics
+
+    result = build_coverage_mission(sc).run(progress)
+    metrics = coverage_metrics(result, transient_s=sc.metrics.transient_s, cell_m=sc.planner.cell_m)
+    return result, metrics
+
+
+def _plot(sc: OnlineCoverageScenario, result, folder: Path) -> None:
+    from mascot.systems.online_planner.plots import save_coverage_plots
+
+    save_coverage_plots(
+        result,
+        folder,
+        cell_m=sc.planner.cell_m,
+        bandwidth_cell_m=sc.bandwidth.cell_m,
+        z_bounds=(sc.altitude.z_min_m, sc.altitude.z_max_m),
+        l_thr_pct=sc.planner.l_thr_pct,
+        h_thr_pct=sc.planner.h_thr_pct,
+    )
+
+
+SYSTEM = System(
+    name="online_planner",
+    chapter="5",
+    schema=OnlineCoverageScenario,
+    runner=Runner(
+        _check,
+        _simulate,
+        _plot,
+        lambda sc: sc.simulation.max_time_s,
+        read=CoverageResult.read,
+        animate=animate_swarm,
+    ),
+    studies={
+        "ch5": (
+            "mascot.systems.online_planner.study:CH5",
+            "Figs. 5.4.4, 5.6.1-5.6.5, 5.7.1-5.7.4: coverage vs N, shapes, profiles, baseline",
+        ),
+    },
+)

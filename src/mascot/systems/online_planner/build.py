@@ -1,0 +1,119 @@
+"""Wiring of a ch. 5 mission from its scenario: the ch. 4 agents, the leader's reference given
+by the online planner instead of a path. Geometric misfits raise `ConfigError` naming the key."""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+from mascot.errors import ConfigError
+from mascot.metrics.coverage_grid import CoverageGrid
+from mascot.models.dynamics import SingleIntegrator
+from mascot.planners.online_coverage import ConvexArea, OnlineCoveragePlanner, PlannerSettings
+from mascot.scenarios.build import build_field, check_start_separation
+from mascot.systems.online_planner.agents import PlannerReference
+from mascot.systems.online_planner.baseline import baseline_plan, build_baseline_mission
+from mascot.systems.online_planner.mission import CoverageMission
+from mascot.systems.online_planner.schema import OnlineCoverageScenario
+from mascot.systems.path_nmpc.build import leader_follower_agents
+
+__all__ = ["build_coverage_mission", "check_scenario", "initial_positions", "planner_area"]
+
+
+def planner_area(sc: OnlineCoverageScenario) -> ConvexArea:
+    """The target area as the planner needs it (convex, lowest edge horizontal)."""
+    try:
+        return ConvexArea(sc.area.polygon)
+    except ValueError as e:
+        raise ConfigError(f"area.vertices: {e}") from None
+
+
+def _tan_half(sc: OnlineCoverageScenario) -> float:
+    return float(np.tan(np.deg2rad(sc.camera.aperture_deg) / 2))
+
+
+def initial_positions(sc: OnlineCoverageScenario) -> np.ndarray:
+    """(N, 3) m: the leader at the area's top-left vertex (or its top vertex, Sec. 5.5 (iii)),
+    moved inside by its start footprint's half side; the followers on the nodes of a square
+    lattice of side `swarm.initial_spacing_m` nearest to it inside the area."""
+    area = sc.area.polygon
+    z0 = sc.swarm.initial_altitude_m
+    half = z0 * _tan_half(sc)
+    inner = area.buffer(-half)
+    if inner.is_empty or inner.area <= 0:
+        raise ConfigError(
+            f"area.vertices: the area ({area.area:.0f} m²) is smaller than one footprint at the "
+            f"start altitude ({2 * half:.1f} m x {2 * half:.1f} m at swarm.initial_altitude_m = "
+            f"{z0:g} m); enlarge the area or lower the start"
+        )
+    v = np.asarray(inner.exterior.coords)[:-1]
+    top = v[v[:, 1] >= v[:, 1].max() - 1e-6]
+    leader = top[np.argmin(top[:, 0])]
+    s, n = sc.swarm.initial_spacing_m, sc.swarm.n_agents
+    m = int(np.ceil(np.sqrt(n))) + 2
+    i, j = np.meshgrid(np.arange(-m, m + 1), np.arange(-m, m + 1))
+    offsets = s * np.column_stack([i.ravel(), j.ravel()]).astype(float)
+    offsets = offsets[np.lexsort((offsets[:, 0], -offsets[:, 1], np.hypot(*offsets.T)))]
+    nodes = leader + offsets[1:]  # nearest first (then higher, then leftmost)
+    nodes = nodes[shapely.contains_xy(area, nodes[:, 0], nodes[:, 1])][: n - 1]
+    if len(nodes) < n - 1:
+        raise ConfigError(
+            f"swarm.initial_spacing_m: {n} agents {s:g} m apart do not fit in the area near "
+            "its top; reduce the spacing or the number of agents"
+        )
+    xy = np.vstack([leader, nodes])
+    return np.column_stack([xy, np.full(n, z0)])
+
+
+def check_scenario(sc: OnlineCoverageScenario) -> np.ndarray | None:
+    """Every check beyond the schema; the online planner's start positions (None for the
+    boustrophedon baseline, whose formation starts at its lanes' beginning)."""
+    planner_area(sc)
+    if sc.planner.kind == "boustrophedon":
+        baseline_plan(sc)
+        return None
+    z_min_half = sc.altitude.z_min_m * _tan_half(sc)
+    if sc.area.polygon.area < (2 * z_min_half) ** 2:
+        raise ConfigError(
+            f"area.vertices: the area ({sc.area.polygon.area:.0f} m²) is smaller than one "
+            f"footprint at altitude.z_min_m ({(2 * z_min_half) ** 2:.0f} m²)"
+        )
+    pos0 = initial_positions(sc)
+    check_start_separation(
+        pos0, 2 * sc.nmpc.r_safe_m, "swarm.initial_spacing_m", "raise it or use fewer agents"
+    )
+    return pos0
+
+
+def build_coverage_mission(sc: OnlineCoverageScenario) -> CoverageMission:
+    """Wire a ch. 5 mission from its scenario (raises ConfigError for geometric misfits)."""
+    if sc.planner.kind == "boustrophedon":
+        planner_area(sc)
+        return build_baseline_mission(sc)
+    pos0 = check_scenario(sc)
+    area, pl, tan_half = planner_area(sc), sc.planner, _tan_half(sc)
+    settings = PlannerSettings(
+        dx_max=pl.dx_max_m, dy_max=pl.dy_max_m, l_thr=pl.l_thr_pct, h_thr=pl.h_thr_pct,
+        gamma=pl.gamma, rho=pl.rho, safedist=pl.safedist_m, turn_end=pl.turn_end,
+    )  # fmt: skip
+    reach = sc.altitude.z_max_m * tan_half  # the raster holds every footprint near the area
+    grid = CoverageGrid(area.polygon, cell_m=pl.cell_m, margin_m=2 * reach)
+    reference = PlannerReference(
+        OnlineCoveragePlanner(area, settings, grid), tan_half=tan_half, n_p=sc.nmpc.np
+    )
+    model = SingleIntegrator(sc.simulation.ts_s)
+    agents, edges = leader_follower_agents(sc, model, reference)
+    return CoverageMission(
+        agents=agents,
+        model=model,
+        path=None,
+        field=build_field(sc),
+        initial_positions=pos0,
+        actuation_edges=edges,
+        b_range=(sc.bandwidth.min_kbps, sc.bandwidth.max_kbps),
+        z_range=(sc.altitude.z_min_m, sc.altitude.z_max_m),
+        max_time=sc.simulation.max_time_s,
+        aperture_deg=sc.camera.aperture_deg,
+        r_safe=sc.nmpc.r_safe_m,
+        area_vertices=np.asarray(area.vertices, dtype=float),
+    )

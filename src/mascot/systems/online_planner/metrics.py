@@ -1,0 +1,84 @@
+"""Metrics of a ch. 5 mission: the ch. 4 metrics and what coverage adds (Sec. 5.4, 5.7), a pure
+function of the `CoverageResult` (keys documented in docs/scenarios.md).
+
+Coverage is recounted from the flown trace on a raster of its own (`CoverageGrid`, the
+footprints at every sample), independent of what the leader's planner believed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mascot.metrics.coverage import rising_edges
+from mascot.metrics.coverage_grid import CoverageGrid
+from mascot.systems.online_planner.result import CoverageResult
+from mascot.systems.path_nmpc.metrics import swarm_metrics
+
+__all__ = ["ABOVE_TOLERANCE_M", "coverage_grid", "coverage_metrics"]
+
+# An agent "flies above the altitude its bandwidth supports" when z > z_ref(b) + this: half a
+# metre is a 5-8 % larger footprint (and bit rate per pixel) at the ch. 5 altitudes of 6-15 m.
+# The same half metre is the altitude error from which an agent should be climbing or
+# descending toward its reference (Fig. 5.6.3).
+ABOVE_TOLERANCE_M = 0.5
+
+
+def coverage_grid(result: CoverageResult, *, cell_m: float) -> CoverageGrid:
+    """The raster of every footprint of the flown trace, stamped by sample."""
+    grid = CoverageGrid(result.area_polygon, cell_m=cell_m)
+    half = result.half_sides
+    for k in range(len(result.time)):
+        grid.add_squares(k, result.positions[k, :, :2], half[k])
+    return grid
+
+
+def _swath(result: CoverageResult) -> dict[str, float | None]:
+    """Mean height of the union shape (m) while the leader is in the high- / low-bandwidth
+    half of the range, and in the upper / lower half of the area (Sec. 5.6.3)."""
+    half = result.half_sides
+    y = result.positions[:, :, 1]
+    height = np.max(y + half, axis=1) - np.min(y - half, axis=1)
+    b = result.bandwidth[:, 0]
+    b_mid = 0.5 * (b.min() + b.max()) if len(b) else 0.0
+    ymin, ymax = result.area_bounds[1], result.area_bounds[3]
+    upper = result.positions[:, 0, 1] >= 0.5 * (ymin + ymax)
+
+    def mean(mask: np.ndarray) -> float | None:
+        return float(height[mask].mean()) if mask.any() else None
+
+    return {
+        "high_bandwidth": mean(b > b_mid),
+        "low_bandwidth": mean(b <= b_mid),
+        "upper_half": mean(upper),
+        "lower_half": mean(~upper),
+    }
+
+
+def coverage_metrics(
+    result: CoverageResult, *, transient_s: float, cell_m: float
+) -> dict[str, object]:
+    """Metrics of a ch. 5 mission (docs/scenarios.md gives each key's meaning)."""
+    grid = coverage_grid(result, cell_m=cell_m)
+    n_holes, hole_area = grid.holes()
+    series = grid.coverage_series(len(result.time))
+    every = max(1, int(round(1.0 / result.ts_s)))  # the series at 1 Hz
+    steps = np.linalg.norm(np.diff(result.positions, axis=0), axis=2)
+    above = result.positions[:, :, 2] > result.z_ref + ABOVE_TOLERANCE_M
+    gap = (result.z_ref - result.positions[:, :, 2])[:-1]  # at the sample each input starts
+    far = np.abs(gap) > ABOVE_TOLERANCE_M
+    toward = np.sign(result.inputs[:, :, 2]) == np.sign(gap)
+    return {
+        **swarm_metrics(result, transient_s=transient_s),
+        "coverage_pct": 100.0 * grid.coverage_fraction,
+        "coverage_series": {
+            "time_s": result.time[::every].tolist(),
+            "coverage_pct": (100.0 * series[::every]).tolist(),
+        },
+        "uncovered_spots": {"count": n_holes, "area_m2": hole_area},
+        "path_length_m": {"per_agent": steps.sum(axis=0).tolist(), "total": float(steps.sum())},
+        "control_effort": float(np.sum(result.inputs**2)),
+        "turns": rising_edges(result.turning),
+        "swath_width_m": _swath(result),
+        "above_supported_altitude_fraction": above.mean(axis=0).tolist(),
+        "altitude_toward_reference_fraction": float(toward[far].mean()) if far.any() else None,
+    }

@@ -1,0 +1,321 @@
+"""`mascot reproduce ch5`: the online coverage planner's claims (Sec. 5.4, 5.6, 5.7) over
+bandwidth seeds, the fixed-altitude boustrophedon baseline beside it, and the sensitivity of
+the mission to four weights (Figs. 5.4.4, 5.6.1-5.6.5, 5.7.1-5.7.4)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from mascot.apps.reproduce import Reproduction, Run, stat
+
+__all__ = ["CH5", "ch5_runs", "ch5_summary", "render_ch5"]
+
+SIZES = (3, 4, 6, 8, 10)
+SHAPES = {"triangle": "ch5_triangle_n6", "pentagon": "ch5_pentagon_n8"}
+PROFILES = {"diagonal": "ch5_diagonal_n6", "horizontal": "ch5_horizontal_n6"}
+# The baseline beside the online planner on the same scenario: label -> (the online run,
+# its scenario); the baseline's run is "baseline_<online run without its seed>".
+VERSUS = {
+    "rectangle, N = 6": ("rect_n6_seed0", "ch5_rect_n6"),
+    "triangle, N = 6": ("triangle_seed0", "ch5_triangle_n6"),
+    "pentagon, N = 8": ("pentagon_seed0", "ch5_pentagon_n8"),
+    "diagonal profile, N = 6": ("diagonal", "ch5_diagonal_n6"),
+    "horizontal profile, N = 6": ("horizontal", "ch5_horizontal_n6"),
+}
+# Sec. 5.7: each weight varied with the others at Table 5.1's values, N = 3, 800 s cap.
+SENSITIVITY = {
+    "w_du": (0.0001, 0.001, 0.005, 0.02, 0.1),
+    "w_u": (0.001, 0.01, 0.1, 0.4, 1.0, 2.0),
+    "w_z": (0.5, 1.0, 2.0, 5.0, 10.0),
+    "w_l": (0.5, 1.5, 3.0, 6.0, 9.0),
+}
+CAP_S = 800.0
+BASELINE = "planner.kind=boustrophedon"
+KEEP = ("rect_n3_seed0", "rect_n10_seed0", "triangle_seed0", "pentagon_seed0", "diagonal",
+        "horizontal", "baseline_rect_n6")  # fmt: skip
+MIN_COVERAGE_PCT = 97.0  # the issue's claim of full coverage with rare small holes
+
+
+def _baseline(online: str) -> str:
+    return f"baseline_{online.rsplit('_seed', 1)[0]}"
+
+
+def _sensitivity_sets(weight: str, value: float | None) -> tuple[str, ...]:
+    from mascot.scenarios.loading import load_scenario
+    from mascot.scenarios.registry import EXPERIMENTS_DIR
+    from mascot.systems.online_planner.tuning import weight_overrides
+
+    base = load_scenario(EXPERIMENTS_DIR / "ch5_rect_n3.toml").nmpc.weights
+    sets = weight_overrides({weight: value}, base) if value is not None else []
+    return (f"simulation.max_time_s={CAP_S}", *sets)
+
+
+def ch5_runs(*, quick: bool = False) -> list[Run]:
+    """Rectangle missions for every N, the triangle and the pentagon over seeds 0..4 (seed 0
+    with --quick, and N in {3, 6}); the two step profiles; the baseline on five of them; the
+    sensitivity sweeps (two values of each weight with --quick)."""
+    seeds = range(1 if quick else 5)
+    sizes = (3, 6) if quick else SIZES
+    keep = set(KEEP)
+    runs = [
+        Run(f"rect_n{n}_seed{s}", f"ch5_rect_n{n}", (f"seed={s}",),
+            keep_folder=f"rect_n{n}_seed{s}" in keep)
+        for n in sizes for s in seeds
+    ]  # fmt: skip
+    runs += [
+        Run(f"{shape}_seed{s}", stem, (f"seed={s}",), keep_folder=f"{shape}_seed{s}" in keep)
+        for shape, stem in SHAPES.items() for s in seeds
+    ]  # fmt: skip
+    runs += [Run(name, stem, keep_folder=True) for name, stem in PROFILES.items()]
+    runs += [
+        Run(_baseline(online), stem, (BASELINE,), keep_folder=_baseline(online) in keep)
+        for online, stem in VERSUS.values()
+    ]  # fmt: skip
+    runs.append(Run("sensitivity_base", "ch5_rect_n3", _sensitivity_sets("w_u", None)))
+    for weight, values in SENSITIVITY.items():
+        for v in values[1:3] if quick else values:
+            runs.append(Run(f"sensitivity_{weight}_{v:g}", "ch5_rect_n3",
+                            _sensitivity_sets(weight, v)))  # fmt: skip
+    return runs
+
+
+def _mission(m: dict) -> dict:
+    return {
+        "coverage_pct": m["coverage_pct"],
+        "mission_time_s": m["mission_time_s"],
+        "mission_complete": m["mission_complete"],
+        "holes": m["uncovered_spots"]["count"],
+        "holes_m2": m["uncovered_spots"]["area_m2"],
+        "turns": m["turns"],
+        "time_in_recovery_s": m["time_in_recovery_s"],
+        "min_distance_m": m["min_distance_m"],
+        "path_length_m": m["path_length_m"]["total"],
+        "control_effort": m["control_effort"],
+        "above_supported": float(np.mean(m["above_supported_altitude_fraction"])),
+        "toward_reference": m["altitude_toward_reference_fraction"],
+        "swath_width_m": m["swath_width_m"],
+    }
+
+
+def _by_seed(results: dict, prefix: str) -> list[dict]:
+    """The metrics of every run labelled `<prefix>_seed<k>`, in order of k."""
+    labels = sorted((k for k in results if k.rsplit("_seed", 1)[0] == prefix),
+                    key=lambda k: int(k.rsplit("seed", 1)[1]))  # fmt: skip
+    return [results[k] for k in labels]
+
+
+def _seeds(results: dict, prefix: str) -> dict[str, list]:
+    """`_mission`'s numbers of every seed of `prefix`, key -> list over seeds."""
+    missions = [_mission(m) for m in _by_seed(results, prefix)]
+    return {k: [x[k] for x in missions] for k in missions[0]}
+
+
+def _curve(results: dict, prefix: str, grid: np.ndarray) -> list[float]:
+    """The mean coverage-vs-time curve over seeds on `grid` (s); a finished mission holds its
+    final coverage."""
+    curves = []
+    for m in _by_seed(results, prefix):
+        series = m["coverage_series"]
+        curves.append(np.interp(grid, series["time_s"], series["coverage_pct"]))
+    return np.mean(curves, axis=0).tolist()
+
+
+def ch5_summary(results: dict[str, dict], out_dir: Path) -> dict:
+    """The study's numbers, and Fig. 5.4.4 and the sensitivity panels."""
+    from mascot.plots.files import save_figures
+    from mascot.systems.online_planner.sensitivity import panel_values, plot_sensitivity
+    from mascot.systems.online_planner.study_plots import plot_coverage_curves
+    from mascot.systems.online_planner.tuning import shared_values
+
+    sizes = [n for n in SIZES if f"rect_n{n}_seed0" in results]
+    grid = np.arange(0.0, 1201.0, 5.0)
+    rect = {str(n): _seeds(results, f"rect_n{n}") for n in sizes}
+    curves = {str(n): _curve(results, f"rect_n{n}", grid) for n in sizes}
+    shapes = {name: _seeds(results, name) for name in SHAPES}
+    profiles = {name: _mission(results[name]) for name in PROFILES}
+    versus = {
+        label: {"online": _mission(results[online]),
+                "baseline": _mission(results[_baseline(online)])}
+        for label, (online, _) in VERSUS.items()
+    }  # fmt: skip
+    from mascot.scenarios.loading import load_scenario
+    from mascot.scenarios.registry import EXPERIMENTS_DIR
+
+    base_weights = load_scenario(EXPERIMENTS_DIR / "ch5_rect_n3.toml").nmpc.weights
+    own = shared_values(base_weights)
+    sensitivity = {}
+    for weight, values in SENSITIVITY.items():
+        rows = [{"value": v, **panel_values(results[f"sensitivity_{weight}_{v:g}"])}
+                for v in values if f"sensitivity_{weight}_{v:g}" in results]  # fmt: skip
+        sensitivity[weight] = {
+            "rows": rows,
+            "scenario": {"values": own[weight], **panel_values(results["sensitivity_base"])},
+        }
+    figures = {
+        "coverage_vs_time.png": lambda: plot_coverage_curves(grid, curves, len(
+            rect[str(sizes[0])]["coverage_pct"])),
+        **{
+            f"sensitivity_{w}.png": (lambda w=w: plot_sensitivity(
+                w, sensitivity[w]["rows"], sensitivity[w]["scenario"], max_time_s=CAP_S,
+                title=f"Sensitivity to {w}, N = 3, rectangle (Sec. 5.7)"))
+            for w in SENSITIVITY
+        },
+    }  # fmt: skip
+    save_figures(figures, out_dir)
+    every = [m for m in results.values() if m.get("min_distance_m") is not None]
+    return {
+        "seeds": len(rect[str(sizes[0])]["coverage_pct"]),
+        "sizes": rect,
+        "curve_time_s": grid.tolist(),
+        "curves": curves,
+        "shapes": shapes,
+        "profiles": profiles,
+        "versus": versus,
+        "sensitivity": sensitivity,
+        "min_distance_m": min(m["min_distance_m"] for m in every),
+        "safety_distance_m": every[0]["safety_distance_m"],
+        "runs": len(results),
+    }
+
+
+def _pct(values: list[float]) -> str:
+    return stat(values, 1)
+
+
+def render_ch5(s: dict) -> dict[str, str]:
+    """Markdown blocks from the summary alone."""
+    seeds = s["seeds"]
+    sizes = [
+        f"Rectangle 100 x 60 m, uniform random bandwidth, mean ± std over {seeds} bandwidth "
+        "seeds per N (Figs. 5.4.1-5.4.4; `coverage_vs_time.png` is Fig. 5.4.4):",
+        "",
+        "| N | coverage (%) | complete | mission time (s) | holes (count, m²) | turns | time in "
+        "recovery (s) | path length, all (m) | smallest distance (m) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for n, r in s["sizes"].items():
+        sizes.append(
+            f"| {n} | {_pct(r['coverage_pct'])} | {sum(r['mission_complete'])}/{seeds} | "
+            f"{stat(r['mission_time_s'], 0)} | {stat(r['holes'], 1)}, {stat(r['holes_m2'], 0)} "
+            f"| {stat(r['turns'], 1)} | {stat(r['time_in_recovery_s'], 0)} | "
+            f"{stat(r['path_length_m'], 0)} | {min(r['min_distance_m']):.2f} |"
+        )
+    times = [float(np.mean(r["mission_time_s"])) for r in s["sizes"].values()]
+    shorter = all(b <= a for a, b in zip(times, times[1:], strict=False))
+    arrow = " -> ".join(f"{t:.0f}" for t in times)
+    sizes += [
+        "",
+        f"- More agents, shorter missions: mean mission time {arrow} s over N = "
+        f"{', '.join(s['sizes'])} ({'monotone' if shorter else 'not monotone'}).",
+    ]
+    shapes = [
+        f"Convex areas, uniform random bandwidth, {seeds} seeds each (Figs. 5.6.1, 5.6.2):",
+        "",
+        "| area | coverage (%) | lowest | complete | mission time (s) | holes (count, m²) | "
+        "time in recovery (s) |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for name, r in s["shapes"].items():
+        shapes.append(
+            f"| {name} | {_pct(r['coverage_pct'])} | {min(r['coverage_pct']):.1f} | "
+            f"{sum(r['mission_complete'])}/{seeds} | {stat(r['mission_time_s'], 0)} | "
+            f"{stat(r['holes'], 1)}, {stat(r['holes_m2'], 0)} | "
+            f"{stat(r['time_in_recovery_s'], 0)} |"
+        )
+    every = [c for r in (*s["sizes"].values(), *s["shapes"].values()) for c in r["coverage_pct"]]
+    toward = _pct([100 * t for t in s["shapes"]["pentagon"]["toward_reference"]])
+    shapes += [
+        "",
+        f"- Coverage >= {MIN_COVERAGE_PCT:g} %: {sum(c >= MIN_COVERAGE_PCT for c in every)} of "
+        f"{len(every)} rectangle, triangle and pentagon runs (lowest {min(every):.1f} %).",
+        f"- Altitude (Fig. 5.6.3, pentagon): where an agent was more than 0.5 m off z_ref, its "
+        f"u_z moved it toward z_ref in {toward} % of the samples (|u_z| <= 0.1 m/s).",
+        f"- Smallest distance between two agents over all {s['runs']} runs: "
+        f"{s['min_distance_m']:.2f} m (2 R_safe = {s['safety_distance_m']:g} m).",
+    ]
+    profiles = [
+        "The union shape's height (mean swath, m) where the bandwidth is high and where it is "
+        "low (Sec. 5.6.3, Figs. 5.6.4, 5.6.5; N = 6, 100 m square, the weights of Sec. 5.6.3):",
+        "",
+        "| profile | swath, high bandwidth (m) | swath, low bandwidth (m) | upper half (m) | "
+        "lower half (m) | turns | coverage (%) | mission time (s) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for name, r in s["profiles"].items():
+        w = r["swath_width_m"]
+        profiles.append(
+            f"| {name} | {w['high_bandwidth']:.1f} | {w['low_bandwidth']:.1f} | "
+            f"{w['upper_half']:.1f} | {w['lower_half']:.1f} | {r['turns']} | "
+            f"{r['coverage_pct']:.1f} | {r['mission_time_s']:.0f} |"
+        )
+    versus = [
+        "The online planner against the fixed-altitude boustrophedon baseline (`planner.kind ="
+        ' "boustrophedon"`: line abreast at the altitude of the mean bandwidth, lanes spaced '
+        "by the formation's footprint), same scenario, seed 0:",
+        "",
+        "| scenario | coverage (%), online / baseline | mission time (s), online / baseline | "
+        "time above the supported altitude (%), online / baseline |",
+        "| --- | --- | --- | --- |",
+    ]
+    for label, v in s["versus"].items():
+        o, b = v["online"], v["baseline"]
+        versus.append(
+            f"| {label} | {o['coverage_pct']:.1f} / {b['coverage_pct']:.1f} | "
+            f"{o['mission_time_s']:.0f} / {b['mission_time_s']:.0f} | "
+            f"{100 * o['above_supported']:.0f} / {100 * b['above_supported']:.0f} |"
+        )
+    sens = [
+        f"N = 3 on the rectangle, one weight varied with the others at Table 5.1's values, "
+        f"missions capped at {CAP_S:g} s (Figs. 5.7.1-5.7.4; `sensitivity_<w>.png`):",
+        "",
+        "| weight | value | coverage (%) | mission time (s) | control effort (m²/s²) | path "
+        "length (m) |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for w, d in s["sensitivity"].items():
+        for r in d["rows"]:
+            cap = "" if r["mission_complete"] else " (cap)"
+            sens.append(
+                f"| {w} | {r['value']:g} | {r['coverage_pct']:.1f} | "
+                f"{r['mission_time_s']:.0f}{cap} | {r['control_effort']:.0f} | "
+                f"{r['path_length_m']:.0f} |"
+            )
+    summary = [
+        f"`mascot reproduce ch5` ({s['runs']} runs, {seeds} seeds per point): coverage "
+        f"{min(every):.1f}-{max(every):.1f} % on the rectangle (N = {', '.join(s['sizes'])}), "
+        "triangle and "
+        f"pentagon; mean mission time {arrow} s for N = "
+        f"{', '.join(s['sizes'])}; no pair closer than {s['min_distance_m']:.2f} m "
+        f"(2 R_safe = {s['safety_distance_m']:g} m).",
+    ]
+    return {
+        "summary": "\n".join(summary),
+        "sizes": "\n".join(sizes),
+        "shapes": "\n".join(shapes),
+        "profiles": "\n".join(profiles),
+        "versus": "\n".join(versus),
+        "sensitivity": "\n".join(sens),
+    }
+
+
+CH5 = Reproduction(
+    title="Thesis ch. 5 reproduced (`mascot reproduce ch5`)",
+    runs=ch5_runs,
+    summarise=ch5_summary,
+    render=render_ch5,
+    figures=("coverage_vs_time.png", *(f"sensitivity_{w}.png" for w in SENSITIVITY)),
+    docs_figures={
+        "coverage_vs_time.png": "ch5_coverage_vs_time.png",
+        **{f"sensitivity_{w}.png": f"ch5_sensitivity_{w}.png" for w in SENSITIVITY},
+        "rect_n3_seed0/coverage_map.png": "ch5_rect_n3_coverage.png",
+        "rect_n10_seed0/coverage_map.png": "ch5_rect_n10_coverage.png",
+        "triangle_seed0/coverage_map.png": "ch5_triangle_n6_coverage.png",
+        "pentagon_seed0/coverage_map.png": "ch5_pentagon_n8_coverage.png",
+        "pentagon_seed0/altitude.png": "ch5_pentagon_n8_altitude.png",
+        "diagonal/coverage_map.png": "ch5_diagonal_n6_coverage.png",
+        "horizontal/coverage_map.png": "ch5_horizontal_n6_coverage.png",
+        "baseline_rect_n6/coverage_map.png": "ch5_baseline_rect_n6_coverage.png",
+    },
+)

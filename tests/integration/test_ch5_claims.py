@@ -1,0 +1,72 @@
+"""The ch. 5 study of `mascot reproduce ch5 --quick` (slow: ~4 min on 2 cores): the thesis'
+claims on coverage, swarm size, bandwidth profiles and altitude, the baseline beside the
+online planner, and the safety distance in every run."""
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def study(run_study, tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce_ch5")
+    return run_study("ch5", out, quick=True)
+
+
+def test_full_coverage_with_rare_small_holes(study):
+    """Sec. 5.4, 5.6.1: "full coverage with rare and small unexplored spots", read as >= 97 %
+    of the area on the rectangle, the triangle and the pentagon (the issue's bound)."""
+    summary, _ = study
+    for r in (*summary["sizes"].values(), *summary["shapes"].values()):
+        assert min(r["coverage_pct"]) >= 97.0
+        assert all(done for done in r["mission_complete"])
+
+
+def test_more_agents_finish_sooner(study):
+    """Fig. 5.4.4: the mission gets shorter as N grows."""
+    summary, _ = study
+    times = [np.mean(r["mission_time_s"]) for r in summary["sizes"].values()]
+    assert all(b < a for a, b in zip(times, times[1:], strict=False))
+
+
+def test_the_swath_is_wider_where_the_bandwidth_is_high(study):
+    """Sec. 5.6.3: under the diagonal and horizontal steps the union shape is larger (the turns
+    wider) in the high-bandwidth region: by more than a metre, the scale of the 0.1 m/s
+    altitude rate over a lane."""
+    summary, _ = study
+    for name in ("diagonal", "horizontal"):
+        w = summary["profiles"][name]["swath_width_m"]
+        assert w["high_bandwidth"] > w["low_bandwidth"] + 1.0
+
+
+def test_the_altitude_moves_toward_its_reference(study):
+    """Fig. 5.6.3: the altitude follows the reference's gradient within |u_z| <= 0.1 m/s: away
+    from it by more than 0.5 m, an agent climbs or descends toward it most of the time."""
+    summary, runs = study
+    assert min(summary["shapes"]["pentagon"]["toward_reference"]) > 0.5
+    assert all(m["max_abs_input_mps"]["z"] <= 0.1 for m in runs.values())
+
+
+def test_the_baseline_flies_above_what_the_bandwidth_supports_more_often(study):
+    """The fixed-altitude boustrophedon covers as much, but its agents spend more time above
+    the altitude their local bandwidth supports than the online planner's."""
+    summary, _ = study
+    for v in summary["versus"].values():
+        assert v["baseline"]["coverage_pct"] >= 97.0
+        assert v["baseline"]["above_supported"] > v["online"]["above_supported"]
+
+
+def test_no_two_agents_come_closer_than_the_safety_distance(study):
+    """Eq. (5.4) with zero tolerance, in every run of the study."""
+    _, runs = study
+    assert all(m["min_distance_m"] >= m["safety_distance_m"] for m in runs.values())
+
+
+def test_the_altitude_weight_barely_changes_the_mission(study):
+    """Sec. 5.7.4: w_z "only slightly affects the performance metrics": within 5 %."""
+    summary, _ = study
+    rows = summary["sensitivity"]["w_z"]["rows"]
+    for key in ("coverage_pct", "mission_time_s", "control_effort", "path_length_m"):
+        values = [r[key] for r in rows]
+        assert max(values) <= 1.05 * min(values)
