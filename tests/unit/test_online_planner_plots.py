@@ -12,13 +12,12 @@ from matplotlib.image import AxesImage
 from matplotlib.patches import Rectangle
 from PIL import Image
 
-from mascot.environment.bandwidth import BandwidthField
+from mascot.plots.swarm import bandwidth_extent
 from mascot.scenarios.loading import load_scenario
 from mascot.systems.online_planner.build import build_coverage_mission
 from mascot.systems.online_planner.metrics import coverage_grid
 from mascot.systems.online_planner.plots import (
     N_SNAPSHOTS,
-    bandwidth_extent,
     plot_altitude_tracking,
     plot_coverage_map,
     plot_coverage_time,
@@ -118,24 +117,15 @@ def test_snapshot_samples_span_the_mission(result):
 
 def test_bandwidth_extent_puts_the_pixels_on_the_nodes(result, scenario):
     """The grid's nodes are bandwidth.cell_m apart from (xmin, ymin), its last row beyond ymax:
-    the inferred spacing is the scenario's, not (ymax - ymin) / (ny - 1)."""
+    the trace stores the scenario's spacing, not (ymax - ymin) / (ny - 1)."""
     cell = scenario.bandwidth.cell_m
+    assert result.bandwidth_cell_m == cell
     ny, nx = result.bandwidth_grid.shape
     assert (ny - 1) * cell > 60.0  # the case where ymax does not fall on a node
     expected = (-cell / 2, (nx - 1) * cell + cell / 2, -cell / 2, (ny - 1) * cell + cell / 2)
     assert bandwidth_extent(result) == pytest.approx(expected)
-    assert bandwidth_extent(result, cell_m=cell) == pytest.approx(expected)
-    assert bandwidth_extent(result, cell_m=20.0)[1] == pytest.approx((nx - 1) * 20.0 + 10.0)
-
-
-def test_bandwidth_spacing_is_fitted_to_the_measurements(result):
-    """A spacing that falls on no bound of its interval is found from the bandwidth the agents
-    measured (27 m: 5 x 4 nodes over 100 x 60 m allow any spacing in [25, 30) m)."""
-    values = np.random.default_rng(3).uniform(500.0, 5000.0, (4, 5))
-    field = BandwidthField(values, 0.0, 0.0, 27.0)
-    measured = field(result.positions[:, :, 0], result.positions[:, :, 1])
-    fitted = replace(result, bandwidth_grid=values, bandwidth=measured)
-    assert bandwidth_extent(fitted)[1] == pytest.approx(4 * 27.0 + 13.5, abs=1e-3)
+    other = replace(result, bandwidth_cell_m=20.0)
+    assert bandwidth_extent(other)[1] == pytest.approx((nx - 1) * 20.0 + 10.0)
 
 
 # -- figures ------------------------------------------------------------------------------------
@@ -264,5 +254,5 @@ def test_save_coverage_plots_writes_the_five_figures(result, grid, tmp_path):
         with Image.open(out / name) as image:
             assert image.format == "PNG" and min(image.size) > 300
     again = tmp_path / "again"
-    save_coverage_plots(result, again, cell_m=CELL_M, grid=grid, bandwidth_cell_m=25.0)
+    save_coverage_plots(result, again, cell_m=CELL_M, grid=grid)
     assert sorted(p.name for p in again.iterdir()) == sorted(FILES)

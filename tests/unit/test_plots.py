@@ -13,6 +13,7 @@ from matplotlib.patches import PathPatch
 from PIL import Image
 
 from mascot.plots.animation import _burn_footprints, save_mission_gif
+from mascot.plots.swarm import bandwidth_extent
 from mascot.systems.path_nmpc.plots import (
     _ground_triangles,
     plot_altitude_error,
@@ -222,6 +223,19 @@ def test_coverage_2d_leaves_holes_open_and_centres_the_bandwidth_pixels(result):
     # 10 x 8 nodes over x in [-6, 30] m, y in [-10, 10] m: pixels 4 m by 20/7 m centred on them.
     (image,) = ax.images
     np.testing.assert_allclose(image.get_extent(), [-8.0, 32.0, -10 - 10 / 7, 10 + 10 / 7])
+
+
+def test_bandwidth_pixels_sit_on_the_nodes_when_the_cell_does_not_divide_the_area(result):
+    # 100 x 60 m with 25 m cells: nodes x = 0..100 (5), y = 0..75 (4), the last row beyond ymax.
+    grid = np.random.default_rng(2).uniform(500.0, 5000.0, (4, 5))
+    area = np.array([[0.0, 0.0], [100.0, 0.0], [100.0, 60.0], [0.0, 60.0]])
+    wide = replace(result, area_vertices=area, bandwidth_grid=grid, bandwidth_cell_m=25.0)
+    assert bandwidth_extent(wide) == pytest.approx((-12.5, 112.5, -12.5, 87.5))
+    (image,) = plot_coverage_2d(wide).axes[0].images
+    np.testing.assert_allclose(image.get_extent(), [-12.5, 112.5, -12.5, 87.5])
+    # A trace written before the spacing was stored (nan): its last nodes on xmax, ymax.
+    old = replace(wide, bandwidth_cell_m=float("nan"))
+    assert bandwidth_extent(old) == pytest.approx((-12.5, 112.5, -10.0, 70.0))
 
 
 def test_3d_ground_tiles_cover_the_area_and_not_its_holes():

@@ -1,6 +1,7 @@
 """The agent runtime: message encoding, the ideal transport, the lockstep executor, the
 agent conformance check and the trace file."""
 
+import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -295,17 +296,17 @@ def test_without_jitter_copies_arrive_in_order_after_the_fixed_delay():
     assert 114 <= len(got) <= 166
 
 
-def test_a_trace_written_before_area_vertices_reads_its_area_bounds_as_the_rectangle(tmp_path):
-    """Older trace.npz files hold the area as `area_bounds` (xmin, ymin, xmax, ymax)."""
+def _swarm_trace(**kwargs) -> SwarmTrace:
+    """A 3-step, 2-agent trace (`kwargs` add or replace fields)."""
     n, steps = 2, 3
-    trace = SwarmTrace(
+    values = dict(
         time=np.arange(steps + 1) * 0.1,
         positions=np.ones((steps + 1, n, 3)),
         inputs=np.zeros((steps, n, 3)),
         bandwidth=np.ones((steps + 1, n)),
         path_ref=np.zeros((steps + 1, 2)),
         path_xy=np.zeros((5, 2)),
-        area_vertices=np.zeros((3, 2)),  # replaced below by the old field
+        area_vertices=np.zeros((3, 2)),
         bandwidth_grid=np.ones((2, 2)),
         messages_sent=np.zeros(n, int),
         bytes_sent=np.zeros(n, int),
@@ -315,6 +316,12 @@ def test_a_trace_written_before_area_vertices_reads_its_area_bounds_as_the_recta
         r_safe_m=1.0,
         mission_complete=False,
     )
+    return SwarmTrace(**(values | kwargs))
+
+
+def test_a_trace_written_before_area_vertices_reads_its_area_bounds_as_the_rectangle(tmp_path):
+    """Older trace.npz files hold the area as `area_bounds` (xmin, ymin, xmax, ymax)."""
+    trace = _swarm_trace()
     old = {k: v for k, v in asdict(trace).items() if k != "area_vertices"}
     np.savez(tmp_path / "trace.npz", **old, area_bounds=np.array([1.0, 2.0, 11.0, 7.0]))
     back = SwarmTrace.read(tmp_path / "trace.npz")
@@ -323,3 +330,14 @@ def test_a_trace_written_before_area_vertices_reads_its_area_bounds_as_the_recta
     assert back.area_polygon.area == 50.0 and back.area_polygon.exterior.is_ccw
     np.testing.assert_array_equal(back.positions, trace.positions)
     assert back.ts_s == 0.1 and back.mission_complete is False
+
+
+def test_the_bandwidth_cell_round_trips_and_reads_as_nan_from_an_older_trace(tmp_path):
+    trace = _swarm_trace(bandwidth_cell_m=25.0)
+    trace.save(tmp_path / "new.npz")
+    back = SwarmTrace.read(tmp_path / "new.npz")
+    assert type(back.bandwidth_cell_m) is float and back.bandwidth_cell_m == 25.0
+    old = {k: v for k, v in asdict(trace).items() if k != "bandwidth_cell_m"}
+    np.savez(tmp_path / "old.npz", **old)
+    assert math.isnan(SwarmTrace.read(tmp_path / "old.npz").bandwidth_cell_m)
+    assert math.isnan(_swarm_trace().bandwidth_cell_m)  # the default

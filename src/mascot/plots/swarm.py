@@ -1,6 +1,6 @@
 """Drawing helpers every swarm figure shares: agent colours (the leader blue), the covered
-area and the target area on a top view, and the planar limits of a mission (any
-`SwarmTrace`)."""
+area and the target area on a top view, the bandwidth map's extent and the planar limits of a
+mission (any `SwarmTrace`)."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from shapely.geometry.base import BaseGeometry
 from mascot.plots.files import TAB10
 from mascot.runtime.trace import SwarmTrace
 
-__all__ = ["COVERED_COLOR", "LEADER_COLOR", "agent_colors"]
+__all__ = ["COVERED_COLOR", "LEADER_COLOR", "agent_colors", "bandwidth_extent"]
 
 
 LEADER_COLOR = "tab:blue"
@@ -65,6 +65,27 @@ def _draw_covered_2d(
 def _draw_area(ax: Axes, result: SwarmTrace, label: str | None = None) -> None:
     """Outline the target area's polygon (m) on a top view."""
     ax.plot(*result.area_polygon.exterior.xy, color="0.4", linewidth=0.8, label=label, zorder=2)
+
+
+def bandwidth_extent(result: SwarmTrace) -> tuple[float, float, float, float]:
+    """imshow extent (left, right, bottom, top) in m putting the pixel centres of
+    `bandwidth_grid` on its nodes: `bandwidth_cell_m` apart from the area's (xmin, ymin), the
+    last ones possibly beyond xmax, ymax. A trace written before `bandwidth_cell_m` existed
+    (nan) is drawn as before, its last nodes on xmax, ymax."""
+    xmin, ymin, xmax, ymax = result.area_bounds
+    ny, nx = result.bandwidth_grid.shape
+    cell = float(result.bandwidth_cell_m)
+    if not np.isfinite(cell):  # the old assumption, each axis spaced on its own
+        hx = (xmax - xmin) / (2 * max(nx - 1, 1))
+        hy = (ymax - ymin) / (2 * max(ny - 1, 1))
+        return (float(xmin - hx), float(xmax + hx), float(ymin - hy), float(ymax + hy))
+    h = cell / 2
+    return (
+        float(xmin - h),
+        float(xmin + (nx - 1) * cell + h),
+        float(ymin - h),
+        float(ymin + (ny - 1) * cell + h),
+    )
 
 
 def _planar_limits(result: SwarmTrace, margin: float = 0.05) -> tuple[np.ndarray, np.ndarray]:

@@ -154,6 +154,7 @@ class GridMission:
             path_xy=self.path.xy[np.linspace(0, len(self.path.xy) - 1, 1000).astype(int)],
             area_vertices=np.array(self.area_vertices, dtype=float),
             bandwidth_grid=self.field.values,
+            bandwidth_cell_m=float(self.field.cell_m),
             rendezvous_start=np.asarray(start_xy, dtype=float),
             messages_sent=trace.messages_sent,
             bytes_sent=trace.bytes_sent,

@@ -34,7 +34,6 @@ def _plot(sc: OnlineCoverageScenario, result, folder: Path) -> None:
         result,
         folder,
         cell_m=sc.planner.cell_m,
-        bandwidth_cell_m=sc.bandwidth.cell_m,
         z_bounds=(sc.altitude.z_min_m, sc.altitude.z_max_m),
         l_thr_pct=sc.planner.l_thr_pct,
         h_thr_pct=sc.planner.h_thr_pct,

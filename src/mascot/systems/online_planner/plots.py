@@ -21,12 +21,10 @@ from matplotlib.colors import to_rgba
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Polygon, Rectangle
-from scipy.optimize import minimize_scalar
 
-from mascot.environment.bandwidth import BandwidthField
 from mascot.metrics.coverage_grid import CoverageGrid
 from mascot.plots.files import save_figures
-from mascot.plots.swarm import LEADER_COLOR, _planar_limits, agent_colors
+from mascot.plots.swarm import LEADER_COLOR, _planar_limits, agent_colors, bandwidth_extent
 from mascot.systems.online_planner.metrics import coverage_grid
 from mascot.systems.online_planner.result import CoverageResult
 from mascot.systems.path_nmpc.plots import (
@@ -37,7 +35,6 @@ from mascot.systems.path_nmpc.plots import (
 
 __all__ = [
     "PLANNED_PATH_COLOR",
-    "bandwidth_extent",
     "plot_altitude_tracking",
     "plot_coverage_map",
     "plot_coverage_time",
@@ -54,8 +51,6 @@ TURNING_COLOR = "tab:orange"
 BAND_COLOR = "tab:green"
 N_SNAPSHOTS = 5  # FoV snapshots on the coverage map (Figs. 5.6.4-5.6.5)
 _TRAIL_POINTS = 3000  # each trail is thinned to at most this many points
-_FIT_SAMPLES = 4000  # (position, bandwidth) pairs used to place the bandwidth grid's nodes
-_FIT_CANDIDATES = 256
 
 
 def _label(i: int) -> str:
@@ -96,62 +91,6 @@ def union_height(result: CoverageResult) -> np.ndarray:
 def snapshot_samples(result: CoverageResult, n: int = N_SNAPSHOTS) -> np.ndarray:
     """`n` sample indices evenly spread over the mission, its first and last included."""
     return np.unique(np.linspace(0, len(result.time) - 1, n).round().astype(int))
-
-
-# -- the bandwidth field ------------------------------------------------------------------------
-
-
-def _bandwidth_cell(result: CoverageResult) -> float:
-    """Node spacing (m) of `bandwidth_grid`: the nodes start at the area's (xmin, ymin), are
-    spaced alike along x and y, and cover the bounds (the last ones may lie beyond xmax, ymax:
-    `environment.bandwidth._grid_nodes`), so n = ceil(span / cell) + 1 nodes along each axis
-    bound the spacing to [span / (n - 1), span / (n - 2)). Within those bounds the spacing is the
-    one whose bilinear field best reproduces the bandwidth the agents measured (exact for the
-    uniform random field; the closest fit for the sampled step and hotspot fields)."""
-    xmin, ymin, xmax, ymax = result.area_bounds
-    ny, nx = result.bandwidth_grid.shape
-    lo, hi = 0.0, np.inf
-    for span, n in ((xmax - xmin, nx), (ymax - ymin, ny)):
-        if n >= 2 and span > 0:
-            lo = max(lo, span / (n - 1))
-            hi = min(hi, span / (n - 2) if n > 2 else np.inf)
-    if lo == 0.0:  # a single node: any spacing draws it alike
-        return float(max(xmax - xmin, ymax - ymin, 1.0))
-    if not hi > lo:  # inconsistent bounds (a grid from elsewhere): the tighter spacing
-        return float(lo)
-    hi = min(hi, 2.0 * lo)
-    keep = _thin(result.bandwidth.size, _FIT_SAMPLES)
-    xy = result.positions[:, :, :2].reshape(-1, 2)[keep]
-    measured = result.bandwidth.reshape(-1)[keep]
-    grid = result.bandwidth_grid
-
-    def error(cell: float) -> float:
-        return float(np.mean((BandwidthField(grid, xmin, ymin, cell)(*xy.T) - measured) ** 2))
-
-    step = (hi - lo) / _FIT_CANDIDATES
-    candidates = lo + step * np.arange(_FIT_CANDIDATES)  # lo itself: the exact divisible case
-    errors = [error(c) for c in candidates]
-    best = float(candidates[int(np.argmin(errors))])
-    fine = minimize_scalar(
-        error,
-        bounds=(max(lo, best - step), min(hi, best + step)),
-        method="bounded",
-        options={"xatol": 1e-9 * lo},
-    )  # refine between the neighbouring candidates
-    return round(float(fine.x), 6) if fine.fun < min(errors) else best
-
-
-def bandwidth_extent(
-    result: CoverageResult, cell_m: float | None = None
-) -> tuple[float, float, float, float]:
-    """imshow extent in m putting the pixel centres of `bandwidth_grid` on its nodes, spaced
-    `cell_m` (the scenario's `bandwidth.cell_m`; inferred from the trace when None) from the
-    area's (xmin, ymin)."""
-    xmin, ymin = result.area_bounds[:2]
-    ny, nx = result.bandwidth_grid.shape
-    cell = _bandwidth_cell(result) if cell_m is None else float(cell_m)
-    h = cell / 2
-    return (xmin - h, xmin + (nx - 1) * cell + h, ymin - h, ymin + (ny - 1) * cell + h)
 
 
 # -- figures ------------------------------------------------------------------------------------
@@ -195,15 +134,12 @@ def _draw_fovs(ax: Axes, result: CoverageResult, samples: np.ndarray) -> None:
         )
 
 
-def plot_coverage_map(
-    result: CoverageResult, grid: CoverageGrid, *, bandwidth_cell_m: float | None = None
-) -> Figure:
+def plot_coverage_map(result: CoverageResult, grid: CoverageGrid) -> Figure:
     """Top view (Figs. 5.4.1-5.4.3, 5.6.1-5.6.2, 5.6.4-5.6.5): the bandwidth field (gray,
     kbit/s, light where it is high), the covered part of the target area (light blue, from the
     raster `grid`), the area's outline, the planned path (dashed orange), every agent's flown
     path (leader blue and thicker), the leader's start (round) and end (star) and the square
-    FoVs of all agents at five instants. `bandwidth_cell_m` places the bandwidth nodes (None:
-    inferred, `bandwidth_extent`)."""
+    FoVs of all agents at five instants."""
     fig = Figure(figsize=(10.0, 7.0), layout="constrained")
     ax = fig.add_subplot()
     area = Polygon(result.area_vertices, closed=True, transform=ax.transData)
@@ -213,7 +149,7 @@ def plot_coverage_map(
         origin="lower",
         cmap="gray",
         alpha=0.55,
-        extent=bandwidth_extent(result, bandwidth_cell_m),
+        extent=bandwidth_extent(result),
         interpolation="bilinear",
         zorder=0,
     )
@@ -468,7 +404,6 @@ def save_coverage_plots(
     folder: str | Path,
     *,
     cell_m: float,
-    bandwidth_cell_m: float | None = None,
     z_bounds: tuple[float, float] | None = (6.0, 15.0),
     l_thr_pct: float = 20.0,
     h_thr_pct: float = 60.0,
@@ -477,17 +412,14 @@ def save_coverage_plots(
     """Write coverage_map.png, coverage_time.png, altitude.png, planner.png and min_distance.png
     into `folder`, the covered area counted on a raster of `cell_m` m cells
     (`metrics.coverage_grid`; pass it as `grid` if already built, it is the costliest part).
-    The other optional keys are the scenario's `bandwidth.cell_m`, (`altitude.z_min_m`,
-    `altitude.z_max_m`) and `planner.l_thr_pct`, `planner.h_thr_pct`, which the result does not
-    hold."""
+    The other optional keys are the scenario's (`altitude.z_min_m`, `altitude.z_max_m`) and
+    `planner.l_thr_pct`, `planner.h_thr_pct`, which the result does not hold."""
     out = Path(folder)
     out.mkdir(parents=True, exist_ok=True)
     if grid is None:
         grid = coverage_grid(result, cell_m=cell_m)
     builders = {
-        "coverage_map.png": lambda: plot_coverage_map(
-            result, grid, bandwidth_cell_m=bandwidth_cell_m
-        ),
+        "coverage_map.png": lambda: plot_coverage_map(result, grid),
         "coverage_time.png": lambda: plot_coverage_time(result, grid),
         "altitude.png": lambda: plot_altitude_tracking(result, z_bounds=z_bounds),
         "planner.png": lambda: plot_planner(result, l_thr_pct=l_thr_pct, h_thr_pct=h_thr_pct),

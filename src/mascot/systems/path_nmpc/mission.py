@@ -123,6 +123,7 @@ class SwarmMission:
             safety_active=info["safety_active"],
             area_vertices=np.array(self.area_vertices, dtype=float),
             bandwidth_grid=self.field.values,
+            bandwidth_cell_m=float(self.field.cell_m),
             actuation_edges=np.asarray(self.actuation_edges, dtype=int).reshape(-1, 2),
             messages_sent=trace.messages_sent,
             bytes_sent=trace.bytes_sent,

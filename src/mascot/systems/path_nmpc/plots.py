@@ -28,6 +28,7 @@ from mascot.plots.swarm import (
     _planar_limits,
     _polygons,
     agent_colors,
+    bandwidth_extent,
 )
 from mascot.systems.path_nmpc.result import SwarmResult
 
@@ -150,15 +151,6 @@ def plot_trajectories_3d(result: SwarmResult, covered: BaseGeometry | None = Non
     return fig
 
 
-def _bandwidth_extent(result: SwarmResult) -> tuple[float, float, float, float]:
-    """imshow extent in m putting the pixel centres of `bandwidth_grid` on its grid nodes."""
-    xmin, ymin, xmax, ymax = result.area_bounds
-    ny, nx = result.bandwidth_grid.shape
-    hx = (xmax - xmin) / (2 * max(nx - 1, 1))
-    hy = (ymax - ymin) / (2 * max(ny - 1, 1))
-    return (xmin - hx, xmax + hx, ymin - hy, ymax + hy)
-
-
 def _plot_planar_trajectories(ax: Axes, result: SwarmResult) -> None:
     """Draw the agents' (x, y) trajectories with round markers at their initial positions."""
     colors = agent_colors(result.n_agents)
@@ -183,7 +175,7 @@ def plot_coverage_2d(result: SwarmResult, covered: BaseGeometry | None = None) -
     image = ax.imshow(
         result.bandwidth_grid,
         origin="lower",
-        extent=_bandwidth_extent(result),
+        extent=bandwidth_extent(result),
         cmap="viridis",
         interpolation="nearest",
         zorder=0,
