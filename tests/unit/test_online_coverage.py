@@ -130,7 +130,7 @@ def test_the_mission_is_done_when_the_lowest_edge_is_covered():
 
 
 def test_the_mission_is_done_once_the_swarm_has_passed_below_the_area():
-    """"The path planning algorithm keeps running until the swarm reaches the bottom of the
+    """ "The path planning algorithm keeps running until the swarm reaches the bottom of the
     area": a union shape wholly below the lowest edge ends it, covered edge or not."""
     p = planner()
     p.observe(0, np.array([[50.0, -6.0], [60.0, -6.0]]), HALF)  # top edge at y = -1
