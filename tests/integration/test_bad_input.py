@@ -474,6 +474,16 @@ CASES = {
     "et-acados-not-installed": Case(
         SCEN, CH6, ('nmpc.backend="acados"',), words=("nmpc.backend", "mascot[acados]")
     ),
+    "et-area-two-vertices": Case(
+        SCEN, CH6, ("area.vertices=[[0,0],[20,0]]",), words=("area.vertices", "at least 3", "got 2")
+    ),
+    # The lane at y = margin = 5 m needs its vertical +-5 m in the triangle: only the apex.
+    "et-area-too-small-for-a-lane": Case(
+        SCEN,
+        CH6,
+        ("area.vertices=[[0,0],[20,0],[10,10]]",),
+        words=("area.vertices", "no length", "path.lane_spacing_m"),
+    ),
     # ---- ch. 5: the online coverage planner
     "ch5-non-convex": Case(
         SCEN,

@@ -3,11 +3,14 @@ agent boundary, the traffic count, and the safety and velocity bounds the thesis
 
 import numpy as np
 import pytest
+import shapely
 
+from mascot.errors import ConfigError
+from mascot.planners.trajectories import lawnmower_lanes
 from mascot.scenarios.loading import load_scenario
 from mascot.scenarios.registry import EXPERIMENTS_DIR
 from mascot.seeds import child_seeds
-from mascot.systems.et_dmpc.build import build_mission
+from mascot.systems.et_dmpc.build import build_mission, check_scenario, leader_reference
 from mascot.systems.et_dmpc.metrics import et_dmpc_metrics, min_distance_over_time
 from mascot.testing import check_agent
 
@@ -161,3 +164,88 @@ def test_rti_flies_the_closed_loop_of_the_converged_nmpc(name, atol_m):
     }
     assert not runs["exact"].solver_failed.any()
     np.testing.assert_allclose(runs["rti"].positions, runs["exact"].positions, atol=atol_m)
+
+
+TRAPEZOID = [[0, 0], [24, 0], [18, 20], [6, 20]]
+PENTAGON = [[0, 0], [20, 0], [20, 14], [10, 22], [0, 14]]
+
+
+def polygon_set(vertices) -> str:
+    return f"area.vertices={vertices}".replace(" ", "")
+
+
+@pytest.mark.parametrize(
+    ("vertices", "lanes"),
+    [(TRAPEZOID, [[5, 3, 21], [15, 18, 6]]), (PENTAGON, [[5, 0, 20], [15, 12.5, 7.5]])],
+    ids=["trapezoid", "pentagon"],
+)
+def test_a_lawnmower_over_a_polygon_keeps_its_lanes_inside_and_flies(vertices, lanes):
+    """Each lane is the chord of the area shrunk by path.margin_m above and below it: every
+    reference point's vertical segment of half-length margin lies in the polygon; the swarm
+    flies it as it flies the rectangle."""
+    sets = (polygon_set(vertices), "path.speed_mps=1.0", "swarm.n_agents=3")
+    sc, r = run("ch6_expB_n5", *sets)
+    margin = sc.path.margin_m
+    np.testing.assert_allclose(
+        lawnmower_lanes(sc.area.vertices_array, lane_spacing=10.0, margin=margin), lanes
+    )
+    area = shapely.Polygon(vertices)
+    xy = r.reference[:, :2]
+    probes = shapely.linestrings(np.stack([xy - [0, margin - 1e-6], xy + [0, margin - 1e-6]], 1))
+    assert shapely.covers(area, probes).all()
+    np.testing.assert_array_equal(r.area_vertices, sc.area.vertices_array)
+    # It flies: the leader ends on the reference's end, nobody too close, no failed solve.
+    assert np.linalg.norm(r.positions[-1, 0, :2] - xy[-1]) < 0.2
+    assert min_distance_over_time(r).min() >= sc.nmpc.d_safe_m
+    assert not r.solver_failed.any()
+
+
+def test_the_rectangle_as_vertices_is_the_shorthand():
+    square = polygon_set([[0, 0], [20, 0], [20, 20], [0, 20]])
+    for name in ("ch6_expA_n5", "ch6_expC_n5"):
+        t = np.linspace(0.0, 80.0, 801)
+        shorthand = load_scenario(EXPERIMENTS_DIR / f"{name}.toml")
+        polygon = load_scenario(EXPERIMENTS_DIR / f"{name}.toml", [square])
+        np.testing.assert_array_equal(
+            leader_reference(shorthand).positions(t), leader_reference(polygon).positions(t)
+        )
+
+
+def test_a_trace_written_with_the_width_and_height_reads_as_the_rectangle(tmp_path):
+    from mascot.systems.et_dmpc.result import EtDmpcResult
+
+    _, r = run("ch6_expB_n5", *SHORT)
+    r.save(tmp_path / "new.npz")
+    with np.load(tmp_path / "new.npz") as data:
+        old = {k: data[k] for k in data.files if k != "area_vertices"}
+    np.savez(tmp_path / "old.npz", **old, area=np.array([20.0, 20.0]))
+    read = EtDmpcResult.read(tmp_path / "old.npz")
+    np.testing.assert_array_equal(read.area_vertices, [[0, 0], [20, 0], [20, 20], [0, 20]])
+    np.testing.assert_array_equal(read.positions, r.positions)
+
+
+@pytest.mark.parametrize(
+    ("vertices", "sets", "words"),
+    [
+        # A notch from the right between y = 8 and 18: the first lane (y = 5) is cut in two.
+        (
+            [[0, 0], [40, 0], [40, 30], [25, 30], [25, 8], [15, 8], [15, 30], [0, 30]],
+            (),
+            ("2 pieces",),
+        ),
+        # Lanes at y = 5 and 25 are whole, the lane change along x = 30 crosses the notch.
+        (
+            [[0, 0], [30, 0], [30, 12], [10, 12], [10, 18], [30, 18], [30, 30], [0, 30]],
+            ("path.lane_spacing_m=20",),
+            ("leaves the area", "(30, 7.05)"),
+        ),
+        ([[0, 0], [20, 0], [10, 10]], (), ("no length", "path.lane_spacing_m")),
+    ],
+    ids=["lane-in-two-pieces", "lane-change-outside", "too-small"],
+)
+def test_a_polygon_the_lanes_do_not_fit_is_refused(vertices, sets, words):
+    sc = load_scenario(EXPERIMENTS_DIR / "ch6_expA_n5.toml", [polygon_set(vertices), *sets])
+    with pytest.raises(ConfigError) as err:
+        check_scenario(sc)
+    assert str(err.value).startswith("area.vertices: ")
+    assert all(w in str(err.value) for w in words)

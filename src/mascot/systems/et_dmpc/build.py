@@ -71,23 +71,28 @@ def formation(sc: EtDmpcScenario) -> Formation:
 
 
 def leader_reference(sc: EtDmpcScenario) -> Trajectory:
+    """The figure-eight centred on the area's bounding box, or the lawnmower over the area
+    (ConfigError naming `area.vertices` if its lanes do not fit the polygon)."""
     p = sc.path
     if isinstance(p, FigureEightPath):
+        xmin, ymin, xmax, ymax = sc.area.bounds
         return FigureEight(
-            centre=(sc.area.width_m / 2, sc.area.height_m / 2),
+            centre=(xmin + (xmax - xmin) / 2, ymin + (ymax - ymin) / 2),
             half_width=p.half_width_m,
             altitude=p.altitude_m,
             z_amplitude=p.z_amplitude_m,
             laps=p.laps,
             speed=p.speed_mps,
         )
-    path = lawnmower_path(
-        width=sc.area.width_m,
-        height=sc.area.height_m,
-        lane_spacing=p.lane_spacing_m,
-        margin=p.margin_m,
-        corner_radius=p.corner_radius_m,
-    )
+    try:
+        path = lawnmower_path(
+            vertices=sc.area.vertices_array,
+            lane_spacing=p.lane_spacing_m,
+            margin=p.margin_m,
+            corner_radius=p.corner_radius_m,
+        )
+    except ValueError as exc:
+        raise ConfigError(f"area.vertices: {exc}") from None
     return PathAtSpeed(path=path, speed=p.speed_mps, altitude=p.altitude_m)
 
 
@@ -254,7 +259,7 @@ def build_mission(sc: EtDmpcScenario) -> EtDmpcMission:
         transport=make_transport(sc),
         d_safe=sc.nmpc.d_safe_m,
         d_min=d_min(sc),
-        area=(sc.area.width_m, sc.area.height_m),
+        area_vertices=sc.area.vertices_array,
         epsilon=c.epsilon,
         protocol=c.protocol,
         seed=sc.seed,

@@ -47,7 +47,7 @@ class EtDmpcMission:
     transport: Transport
     d_safe: float
     d_min: float
-    area: tuple[float, float]
+    area_vertices: np.ndarray  # (V, 2) m, the target area's polygon, counter-clockwise
     epsilon: float
     protocol: str
     seed: int = 0  # the transport's loss and jitter draws (the start is drawn in build)
@@ -105,7 +105,7 @@ class EtDmpcMission:
             bytes_sent=trace.bytes_sent,
             lost=np.asarray(lost, dtype=np.int64),
             exchange_rounds=trace.rounds,
-            area=np.array(self.area, dtype=float),
+            area_vertices=np.array(self.area_vertices, dtype=float),
             ts_s=self.ts,
             d_safe_m=self.d_safe,
             d_min_m=self.d_min,

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
-from matplotlib.patches import Rectangle
+from matplotlib.patches import Polygon
 
 from mascot.plots.files import save_figures
 from mascot.plots.swarm import agent_colors
@@ -34,9 +34,8 @@ def plot_top_view(result: EtDmpcResult) -> Figure:
     """Trajectories over the area, the leader's reference, and where each agent broadcast."""
     fig = Figure(figsize=(8.0, 6.5), layout="constrained")
     ax = fig.add_subplot()
-    w, h = result.area
-    ax.add_patch(Rectangle((0, 0), w, h, fill=False, edgecolor="k", linestyle=":",
-                           label="target area"))  # fmt: skip
+    ax.add_patch(Polygon(result.area_vertices, closed=True, fill=False, edgecolor="k",
+                         linestyle=":", label="target area"))  # fmt: skip
     ax.plot(*result.reference[:, :2].T, "--", color="k", linewidth=1.0, label="leader reference")
     for i, c in enumerate(agent_colors(result.n_agents)):
         p = result.positions[:, i]

@@ -7,12 +7,19 @@ per-step agent data (broadcasts, deviations, solve times) T. Agent 0 is the lead
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from mascot.runtime.trace import NpzTrace
+from mascot.runtime.trace import LegacyFields, NpzTrace
 
 __all__ = ["EtDmpcResult"]
+
+
+def _rectangle(width_height: np.ndarray) -> np.ndarray:
+    """(4, 2) m, the corners of [0, width] x [0, height], counter-clockwise."""
+    w, h = np.asarray(width_height, dtype=float)
+    return np.array([[0.0, 0.0], [w, 0.0], [w, h], [0.0, h]])
 
 
 @dataclass(frozen=True)
@@ -35,7 +42,9 @@ class EtDmpcResult(NpzTrace):
     slack_max : (T, N) the largest collision slack of the solve, m^2
     messages_sent, bytes_sent : (N,) over the run; lost : (N,) copies lost on the way to i
     exchange_rounds : (T,) rounds per step (2 at the first step: the announcement; then 1)
-    area : (2,) m, width and height; d_safe_m, d_min_m : (6.17), m; epsilon; protocol
+    area_vertices : (V, 2) m, the target area's polygon, counter-clockwise (not closed); a
+        trace written before it has `area` (2,), width and height, read as the rectangle
+    d_safe_m, d_min_m : (6.17), m; epsilon; protocol
     wall_time_s : wall-clock time of the run (all agents, one process), s
     """
 
@@ -58,13 +67,15 @@ class EtDmpcResult(NpzTrace):
     bytes_sent: np.ndarray
     lost: np.ndarray
     exchange_rounds: np.ndarray
-    area: np.ndarray
+    area_vertices: np.ndarray
     ts_s: float
     d_safe_m: float
     d_min_m: float
     epsilon: float
     protocol: str
     wall_time_s: float = 0.0
+
+    LEGACY_FIELDS: ClassVar[LegacyFields] = {"area_vertices": ("area", _rectangle)}
 
     @property
     def n_agents(self) -> int:

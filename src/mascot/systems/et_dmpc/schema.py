@@ -13,6 +13,7 @@ from typing import Annotated, Literal
 from pydantic import Field, model_validator
 
 from mascot.scenarios.schema import (
+    AreaConfig,
     NonNegative,
     OutputConfig,
     Positive,
@@ -35,8 +36,9 @@ class EtSimulation(_Strict):
     settle_s: NonNegative = 2.0  # flown after the leader's reference has stopped
 
 
-class EtArea(_Strict):
-    """The rectangle [0, width] x [0, height] m to cover."""
+class EtArea(AreaConfig):
+    """The area to cover, m: the polygon `vertices`, or the rectangle shorthand [0, width] x
+    [0, height] (ch. 6's defaults: 20 x 20 m). Validation as for `AreaConfig`."""
 
     width_m: Positive = 20.0
     height_m: Positive = 20.0
@@ -64,8 +66,9 @@ class FormationConfig(_Strict):
 
 
 class LawnmowerPath(_Strict):
-    """Lanes along x across the area, `lane_spacing_m` apart, the first `margin_m` from the
-    lower edge; corners rounded with `corner_radius_m`."""
+    """Lanes along x across the area, `lane_spacing_m` apart, the first `margin_m` above its
+    lowest point; each lane the chord of the area shrunk by `margin_m` above and below
+    (`planners.trajectories.lawnmower_lanes`); corners rounded with `corner_radius_m`."""
 
     kind: Literal["lawnmower"] = "lawnmower"
     lane_spacing_m: Positive = 10.0

@@ -130,7 +130,8 @@ def ch5_summary(results: dict[str, dict], out_dir: Path) -> dict:
     from mascot.systems.online_planner.tuning import shared_values
 
     sizes = [n for n in SIZES if f"rect_n{n}_seed0" in results]
-    grid = np.arange(0.0, 1201.0, 5.0)
+    longest = max(m["mission_time_s"] for n in sizes for m in _by_seed(results, f"rect_n{n}"))
+    grid = np.arange(0.0, longest + 10.0, 5.0)  # s, the curves' common time axis
     rect = {str(n): _seeds(results, f"rect_n{n}") for n in sizes}
     curves = {str(n): _curve(results, f"rect_n{n}", grid) for n in sizes}
     shapes = {name: _seeds(results, name) for name in SHAPES}
