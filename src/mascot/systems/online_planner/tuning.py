@@ -186,7 +186,7 @@ def plot_history(rows: Sequence[Mapping[str, Any]], *, title: str = "") -> Figur
     ax.set_ylabel("J (Eq. 5.7)")
     ax.set_title(title or "Optuna optimisation history")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(loc="upper right")
+    ax.legend(loc="best")  # not over the last trials
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     panels = (
         ("J_coverage", "1 - coverage % / 100", "tab:green"),
