@@ -43,9 +43,17 @@ def test_the_swath_is_wider_where_the_bandwidth_is_high(study):
 def test_the_altitude_moves_toward_its_reference(study):
     """Fig. 5.6.3: the altitude follows the reference's gradient within |u_z| <= 0.1 m/s: away
     from it by more than 0.5 m, an agent climbs or descends toward it most of the time."""
-    summary, runs = study
+    summary, _ = study
     assert min(summary["shapes"]["pentagon"]["toward_reference"]) > 0.5
-    assert all(m["max_abs_input_mps"]["z"] <= 0.1 for m in runs.values())
+
+
+def test_every_input_keeps_its_bound(study):
+    """Eq. (5.5), zero tolerance, in every run: leader 0.7 m/s, followers 1 m/s per axis, 0.1
+    m/s vertically (Sec. 5.6)."""
+    _, runs = study
+    for m in runs.values():
+        u = m["max_abs_input_mps"]
+        assert u["leader_xy"] <= 0.7 and u["followers_xy"] <= 1.0 and u["z"] <= 0.1
 
 
 def test_the_baseline_flies_above_what_the_bandwidth_supports_more_often(study):
