@@ -155,6 +155,15 @@ def test_summary_has_units_full_keys_and_dashes(mascot, cli_env, tmp_path):
     assert proc.stdout.rstrip().endswith(f"results in {tmp_path / 's'}")
 
 
+def test_a_time_series_is_summarised_not_printed():
+    """A ch. 5 run's coverage_series has a value per second: the table shows its length and
+    ends; a per-agent list (at most 20 agents) is shown whole."""
+    from mascot.apps.cli import shown
+
+    assert shown([float(k) for k in range(600)]) == "600 values, 0 ... 599.0 (metrics.json)"
+    assert shown([1.5] * 20) == "[" + ", ".join(["1.500"] * 20) + "]"
+
+
 def test_cliruner_bad_input_matches_subprocess():
     result = CliRunner().invoke(app, ["validate", str(SCENARIO), "--set", "nmpc.npp=3"])
     assert result.exit_code == 2

@@ -194,6 +194,9 @@ def unit_of(key: str) -> str:
     return ""
 
 
+SHOWN_ITEMS = 20  # a longer list (a per-agent list of 20 agents is the longest) is a series
+
+
 def shown(value: object) -> str:
     """A metric value as a person reads it: fixed point with 4 significant digits where that
     is readable, scientific notation otherwise, "-" for a missing value."""
@@ -212,6 +215,9 @@ def shown(value: object) -> str:
             return f"{value:.0f}"  # every integer digit
         return f"{rounded:.{3 - magnitude}f}"
     if isinstance(value, list):
+        if len(value) > SHOWN_ITEMS:  # a time series: its length and ends, the rest on file
+            return (f"{len(value)} values, {shown(value[0])} ... {shown(value[-1])} "
+                    "(metrics.json)")  # fmt: skip
         return "[" + ", ".join(shown(v) for v in value) + "]"
     return str(value)
 
