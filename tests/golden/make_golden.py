@@ -3,6 +3,10 @@
 They were made once, by the centralised mission loops that preceded the runtime (commit
 d34943c), with `python tests/golden/make_golden.py`; rerunning it on later code rewrites them
 from that code, so do it only for a deliberate change of the closed loop, and say so.
+
+The two ch. 4 traces were rewritten once since (issue 11): the agents now saturate their
+commands to the input box and the rate bound exactly (`CoverageAgent._saturate`), where the
+QP had met them to 1e-9 m/s; the chaotic ch. 4 loop carries that to 8 cm within 30 s.
 """
 
 from pathlib import Path

@@ -27,13 +27,13 @@ def short(n: int, seconds: float, *extra: str):
 
 def check_bounds(r, *, leader_uxy: float, n: int) -> None:
     """Input bounds (4.6), rate bound (4.7), altitude bounds (4.4) and the plant (4.1)."""
-    u = r.inputs
-    tol = 1e-6  # QP feasibility tolerance on bounds, m/s
-    assert np.all(np.abs(u[:, 0, :2]) <= leader_uxy + tol)  # (4.6) leader
-    assert np.all(np.abs(u[:, 1:, :2]) <= 1.0 + tol)  # (4.6) followers
-    assert np.all(np.abs(u[:, :, 2]) <= 0.1 + tol)
+    u = r.inputs  # the agents saturate their commands: the bounds hold exactly
+    assert np.all(np.abs(u[:, 0, :2]) <= leader_uxy)  # (4.6) leader
+    assert np.all(np.abs(u[:, 1:, :2]) <= 1.0)  # (4.6) followers
+    assert np.all(np.abs(u[:, :, 2]) <= 0.1)
     du = np.diff(np.concatenate([np.zeros((1, n, 3)), u]), axis=0)
-    assert np.all(np.abs(du) <= 0.1 + tol)  # (4.7)
+    # (4.7): u_k - u_(k-1) of two saturated commands, to the round-off of that difference
+    assert np.all(np.abs(du) <= 0.1 + 1e-15)
     z = r.positions[:, :, 2]
     assert np.all((z >= 4.0 - 1e-6) & (z <= 10.0 + 1e-6))  # (4.4)
     assert_allclose(np.diff(r.positions, axis=0), 0.1 * u, atol=1e-12)  # plant (4.1)

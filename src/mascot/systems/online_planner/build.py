@@ -102,7 +102,7 @@ def build_coverage_mission(sc: OnlineCoverageScenario) -> CoverageMission:
         OnlineCoveragePlanner(area, settings, grid), tan_half=tan_half, n_p=sc.nmpc.np
     )
     model = SingleIntegrator(sc.simulation.ts_s)
-    agents, edges = leader_follower_agents(sc, model, reference, saturate=True)
+    agents, edges = leader_follower_agents(sc, model, reference)
     return CoverageMission(
         agents=agents,
         model=model,

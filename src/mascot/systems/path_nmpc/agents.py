@@ -70,7 +70,6 @@ class CoverageAgent:
         b_range: tuple[float, float],
         z_range: tuple[float, float],
         safety: SafetyFilter | None,
-        saturate: bool = False,
     ) -> None:
         self.index = index
         self.n_agents = n_agents
@@ -79,7 +78,6 @@ class CoverageAgent:
         self.b_range = b_range
         self.z_range = z_range
         self.safety = safety
-        self.saturate = saturate  # clip the command to the bounds exactly (`_saturate`)
         self.others = np.array([j for j in range(n_agents) if j != index], dtype=int)
 
     def reset(self, seed: int) -> None:
@@ -147,10 +145,8 @@ class CoverageAgent:
                 self._pos[self.others, :2],
                 self._vel[self.others, :2],
             )
-        if self.saturate:
-            u = self._saturate(u)
-        if self.saturate or self.safety is not None:
-            ctrl.applied(u)  # the next solve's J_du (and (4.7)) start from what was applied
+        u = self._saturate(u)
+        ctrl.applied(u)  # the next solve's J_du (and (4.7)) start from what was applied
         self._plan = ctrl.predicted_states(m.position, ctrl.n_p + 1)
         self._u_last = u
         info.update(
@@ -165,9 +161,7 @@ class CoverageAgent:
     def _saturate(self, u: np.ndarray) -> np.ndarray:
         """The command within the input box (4.6) and the rate bound (4.7) from the last
         applied input, as an actuator saturates: the QP meets them only to its tolerance
-        (up to 1e-9 m/s above the bound was measured), the plant must meet them exactly.
-        ch. 5 saturates; ch. 4 does not (`saturate`), since its closed loop amplifies that
-        1e-10 change to centimetres within 30 s and its published numbers would move."""
+        (up to 1e-9 m/s above the bound was measured), the plant must meet them exactly."""
         lim = self.controller.limits
         box = np.array([lim.uxy_max, lim.uxy_max, lim.uz_max])
         lo = np.maximum(-box, self._u_last - lim.du_max)

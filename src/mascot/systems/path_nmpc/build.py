@@ -73,13 +73,12 @@ def check_geometry(sc: SwarmPathScenario) -> tuple[ArcLengthPath, np.ndarray]:
 
 
 def leader_follower_agents(
-    sc, model: SingleIntegrator, reference: LeaderReference, *, saturate: bool = False
+    sc, model: SingleIntegrator, reference: LeaderReference
 ) -> tuple[list[CoverageAgent], np.ndarray]:
     """The agents of a leader-follower swarm (ch. 4, and ch. 5 with another `reference`) and
     the actuation graph's edges (E, 2), from the scenario's nmpc, swarm, camera, altitude,
     bandwidth, recovery and safety sections. `nmpc.du_max_mps` None means no (4.7) rows
-    (Sec. 5.2); the safety filter then brakes within one sample. `saturate`: clip every
-    command to the bounds exactly (`CoverageAgent._saturate`)."""
+    (Sec. 5.2); the safety filter then brakes within one sample."""
     n = sc.swarm.n_agents
     nm, tan_half = sc.nmpc, float(np.tan(np.deg2rad(sc.camera.aperture_deg) / 2))
     z_min, z_max = sc.altitude.z_min_m, sc.altitude.z_max_m
@@ -123,7 +122,7 @@ def leader_follower_agents(
         if sc.safety.filter
         else None
     )
-    shared = dict(b_range=b_range, z_range=(z_min, z_max), safety=safety, saturate=saturate)
+    shared = dict(b_range=b_range, z_range=(z_min, z_max), safety=safety)
 
     def role(name: str) -> dict[str, np.ndarray]:
         return {state: weights[f"{name}_{state}"] for state in ("tracking", "recovery")}
