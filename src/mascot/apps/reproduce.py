@@ -44,6 +44,7 @@ __all__ = [
     "doc_blocks",
     "over_seeds",
     "reproduce_study",
+    "seed_runs",
     "stat",
     "update_doc_blocks",
     "write_atomic",
@@ -103,11 +104,16 @@ class Reproduction:
     docs_figures: dict[str, str] = field(default_factory=dict)
 
 
-def over_seeds(results: dict[str, dict], prefix: str, key: str) -> list:
-    """`key` of every run labelled `<prefix>_seed<k>`, in order of k."""
+def seed_runs(results: dict[str, dict], prefix: str) -> list[dict]:
+    """The metrics of every run labelled `<prefix>_seed<k>`, in order of k."""
     labels = sorted((k for k in results if k.rsplit("_seed", 1)[0] == prefix),
                     key=lambda k: int(k.rsplit("seed", 1)[1]))  # fmt: skip
-    return [results[k][key] for k in labels]
+    return [results[k] for k in labels]
+
+
+def over_seeds(results: dict[str, dict], prefix: str, key: str) -> list:
+    """`key` of every run labelled `<prefix>_seed<k>`, in order of k."""
+    return [m[key] for m in seed_runs(results, prefix)]
 
 
 def stat(values: list[float], digits: int = 2) -> str:

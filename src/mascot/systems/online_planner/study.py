@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mascot.apps.reproduce import Reproduction, Run, stat
+from mascot.apps.reproduce import Reproduction, Run, seed_runs, stat
 
 __all__ = ["CH5", "ch5_runs", "ch5_summary", "render_ch5"]
 
@@ -99,16 +99,9 @@ def _mission(m: dict) -> dict:
     }
 
 
-def _by_seed(results: dict, prefix: str) -> list[dict]:
-    """The metrics of every run labelled `<prefix>_seed<k>`, in order of k."""
-    labels = sorted((k for k in results if k.rsplit("_seed", 1)[0] == prefix),
-                    key=lambda k: int(k.rsplit("seed", 1)[1]))  # fmt: skip
-    return [results[k] for k in labels]
-
-
 def _seeds(results: dict, prefix: str) -> dict[str, list]:
     """`_mission`'s numbers of every seed of `prefix`, key -> list over seeds."""
-    missions = [_mission(m) for m in _by_seed(results, prefix)]
+    missions = [_mission(m) for m in seed_runs(results, prefix)]
     return {k: [x[k] for x in missions] for k in missions[0]}
 
 
@@ -116,7 +109,7 @@ def _curve(results: dict, prefix: str, grid: np.ndarray) -> list[float]:
     """The mean coverage-vs-time curve over seeds on `grid` (s); a finished mission holds its
     final coverage."""
     curves = []
-    for m in _by_seed(results, prefix):
+    for m in seed_runs(results, prefix):
         series = m["coverage_series"]
         curves.append(np.interp(grid, series["time_s"], series["coverage_pct"]))
     return np.mean(curves, axis=0).tolist()
@@ -130,7 +123,7 @@ def ch5_summary(results: dict[str, dict], out_dir: Path) -> dict:
     from mascot.systems.online_planner.tuning import shared_values
 
     sizes = [n for n in SIZES if f"rect_n{n}_seed0" in results]
-    longest = max(m["mission_time_s"] for n in sizes for m in _by_seed(results, f"rect_n{n}"))
+    longest = max(m["mission_time_s"] for n in sizes for m in seed_runs(results, f"rect_n{n}"))
     grid = np.arange(0.0, longest + 10.0, 5.0)  # s, the curves' common time axis
     rect = {str(n): _seeds(results, f"rect_n{n}") for n in sizes}
     curves = {str(n): _curve(results, f"rect_n{n}", grid) for n in sizes}
@@ -181,10 +174,6 @@ def ch5_summary(results: dict[str, dict], out_dir: Path) -> dict:
     }
 
 
-def _pct(values: list[float]) -> str:
-    return stat(values, 1)
-
-
 def render_ch5(s: dict) -> dict[str, str]:
     """Markdown blocks from the summary alone."""
     seeds = s["seeds"]
@@ -198,7 +187,7 @@ def render_ch5(s: dict) -> dict[str, str]:
     ]
     for n, r in s["sizes"].items():
         sizes.append(
-            f"| {n} | {_pct(r['coverage_pct'])} | {sum(r['mission_complete'])}/{seeds} | "
+            f"| {n} | {stat(r['coverage_pct'], 1)} | {sum(r['mission_complete'])}/{seeds} | "
             f"{stat(r['mission_time_s'], 0)} | {stat(r['holes'], 1)}, {stat(r['holes_m2'], 0)} "
             f"| {stat(r['turns'], 1)} | {stat(r['time_in_recovery_s'], 0)} | "
             f"{stat(r['path_length_m'], 0)} | {min(r['min_distance_m']):.2f} |"
@@ -220,13 +209,13 @@ def render_ch5(s: dict) -> dict[str, str]:
     ]
     for name, r in s["shapes"].items():
         shapes.append(
-            f"| {name} | {_pct(r['coverage_pct'])} | {min(r['coverage_pct']):.1f} | "
+            f"| {name} | {stat(r['coverage_pct'], 1)} | {min(r['coverage_pct']):.1f} | "
             f"{sum(r['mission_complete'])}/{seeds} | {stat(r['mission_time_s'], 0)} | "
             f"{stat(r['holes'], 1)}, {stat(r['holes_m2'], 0)} | "
             f"{stat(r['time_in_recovery_s'], 0)} |"
         )
     every = [c for r in (*s["sizes"].values(), *s["shapes"].values()) for c in r["coverage_pct"]]
-    toward = _pct([100 * t for t in s["shapes"]["pentagon"]["toward_reference"]])
+    toward = stat([100 * t for t in s["shapes"]["pentagon"]["toward_reference"]], 1)
     shapes += [
         "",
         f"- Coverage >= {MIN_COVERAGE_PCT:g} %: {sum(c >= MIN_COVERAGE_PCT for c in every)} of "
