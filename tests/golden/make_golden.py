@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from mascot.scenarios.loading import load_scenario
-from mascot.scenarios.registry import EXPERIMENTS_DIR
+from mascot.run.scenarios import load_scenario
+from mascot.scenarios.files import EXPERIMENTS_DIR
 from mascot.systems.grid.build import build_grid_mission
 from mascot.systems.path_nmpc.build import build_swarm_mission
 

@@ -70,8 +70,8 @@ def run_study() -> Callable[..., tuple[dict, dict[str, dict]]]:
     its summary and every run's metrics (by run label)."""
     import json
 
-    from mascot.apps.reproduce import reproduce_study
-    from mascot.apps.studies import load_study
+    from mascot.run.registry import load_study
+    from mascot.run.reproduce import reproduce_study
 
     def run(name: str, out: Path, *, quick: bool) -> tuple[dict, dict[str, dict]]:
         reproduce_study(name, load_study(name).runs(quick=quick), out, jobs=2)

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from mascot.scenarios.registry import EXPERIMENTS_DIR
+from mascot.scenarios.files import EXPERIMENTS_DIR
 
 BROKEN_TOML = 'name = "unterminated\n[simulation\nts_s = 0.1\n'
 DUPLICATE_LABELS = """kind = "comparison"

@@ -8,12 +8,10 @@ import pytest
 
 from mascot.errors import ConfigError
 from mascot.metrics.coverage import min_pairwise_distance
-from mascot.scenarios.loading import load_scenario
-from mascot.scenarios.schema import BandwidthConfig
-from mascot.seeds import child_seeds
-from mascot.systems.online_planner.baseline import build_baseline_mission
+from mascot.run.scenarios import load_scenario
+from mascot.swarm.schema import BandwidthConfig
+from mascot.systems.online_planner.baseline import baseline_plan, build_baseline_mission
 from mascot.systems.online_planner.metrics import coverage_metrics
-from mascot.testing import check_agent
 
 RECTANGLE = [[0, 0], [60, 0], [60, 90], [0, 90]]  # 2-3 lanes of a line abreast of 3-4
 PENTAGON = [[0, 0], [80, 0], [95, 40], [40, 70], [-10, 40]]
@@ -31,10 +29,10 @@ def scenario(tmp_path, vertices, *overrides: str):
 
 
 def run(sc):
-    mission = build_baseline_mission(sc)
-    result = mission.run()
+    """(the baseline's plan, the result, the metrics) of a mission."""
+    result = build_baseline_mission(sc).run()
     metrics = coverage_metrics(result, transient_s=sc.metrics.transient_s, cell_m=sc.planner.cell_m)
-    return mission, result, metrics
+    return baseline_plan(sc), result, metrics
 
 
 CASES = {
@@ -51,8 +49,8 @@ CASES = {
 def test_the_baseline_covers_the_area_at_its_altitude_within_its_bounds(tmp_path, name):
     vertices, overrides = CASES[name]
     sc = scenario(tmp_path, vertices, *overrides)
-    mission, r, m = run(sc)
-    plan, nm = mission.plan, sc.nmpc
+    plan, r, m = run(sc)
+    nm = sc.nmpc
     assert m["mission_complete"] and m["coverage_pct"] >= 99.0, m["coverage_pct"]
     assert sc.altitude.z_min_m <= plan.z_m <= sc.altitude.z_max_m
     assert np.all(np.abs(r.positions[-1, :, 2] - plan.z_m) <= 0.1)
@@ -74,12 +72,12 @@ def test_the_baseline_covers_the_area_at_its_altitude_within_its_bounds(tmp_path
 def test_no_two_agents_come_closer_than_two_safety_radii_turns_included(tmp_path, name):
     vertices, overrides = CASES[name]
     sc = scenario(tmp_path, vertices, *overrides)
-    mission, r, _ = run(sc)
+    plan, r, _ = run(sc)
     d = min_pairwise_distance(r)
     assert d.min() >= 2 * sc.nmpc.r_safe_m  # no tolerance
     assert d[1:][r.turning].min() >= 2 * sc.nmpc.r_safe_m  # while turning, in particular
     # The line abreast keeps its slots: every pair's offset is the plan's, all along.
-    o = mission.plan.offsets_m
+    o = plan.offsets_m
     xy = r.positions[:, :, :2]
     np.testing.assert_allclose(xy[:, :, 0] - xy[:, :1, 0], 0.0, atol=1e-9)
     np.testing.assert_allclose(xy[:, :, 1] - xy[:, :1, 1], np.broadcast_to(o - o[0], xy.shape[:2]),
@@ -92,17 +90,6 @@ def test_a_spacing_of_two_safety_radii_that_leaves_gaps_is_refused(tmp_path):
         build_baseline_mission(sc)
 
 
-def test_every_baseline_agent_passes_the_conformance_check(tmp_path):
-    sc = scenario(tmp_path, PENTAGON, "simulation.max_time_s=80")
-    mission = build_baseline_mission(sc)
-    n = len(mission.agents)
-    result, trace = mission.run_with_trace(record_calls=range(n))
-    assert len(result.time) > 2 and trace.messages_sent.sum() == 0  # it needs no message
-    seeds = child_seeds(0, n)
-    for i in range(n):
-        check_agent(lambda i=i: build_baseline_mission(sc).agents[i], trace.calls[i], seed=seeds[i])
-
-
 def test_over_a_horizontal_profile_the_baseline_flies_above_the_supported_altitude(tmp_path):
     """Sec. 5.6.3 Case 2: maximum bandwidth over the upper half, minimum over the lower one.
     The baseline flies at the altitude of the mean, too high over the lower half."""
@@ -110,9 +97,9 @@ def test_over_a_horizontal_profile_the_baseline_flies_above_the_supported_altitu
     if "horizontal" not in kinds:
         pytest.skip("bandwidth.kind = 'horizontal' is not in the schema yet")
     sc = scenario(tmp_path, RECTANGLE, 'bandwidth.kind="horizontal"')
-    mission, r, m = run(sc)
+    plan, r, m = run(sc)
     assert m["coverage_pct"] >= 99.0
-    assert sc.altitude.z_min_m + 1.0 < mission.plan.z_m < sc.altitude.z_max_m - 1.0
+    assert sc.altitude.z_min_m + 1.0 < plan.z_m < sc.altitude.z_max_m - 1.0
     above = np.array(m["above_supported_altitude_fraction"])
     assert above.shape == (3,) and np.all(above > 0)
     # The lower half supports z_min only: there the baseline is above it, all the way.

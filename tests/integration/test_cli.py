@@ -23,7 +23,8 @@ from typer.testing import CliRunner
 from mascot.apps.cli import app
 from mascot.errors import ConfigError
 from mascot.metrics.coverage import TIMING_KEYS
-from mascot.scenarios.loading import apply_overrides, load_scenario
+from mascot.run.scenarios import load_scenario
+from mascot.scenarios.loading import apply_overrides
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 SCENARIO = EXPERIMENTS / "ch4_sine_n5.toml"
@@ -126,7 +127,7 @@ def test_help_shows_every_default(mascot, tmp_path):
     assert "out/NAME" in text  # not swallowed as markup
     help_ = mascot("reproduce", "--help", cwd=tmp_path).stdout
     assert "default: 2" in " ".join(help_.split())  # --jobs
-    from mascot.apps.studies import STUDIES
+    from mascot.run.registry import STUDIES
 
     for study in STUDIES:
         assert study in help_

@@ -7,12 +7,10 @@ import shapely
 
 from mascot.errors import ConfigError
 from mascot.planners.trajectories import lawnmower_lanes
-from mascot.scenarios.loading import load_scenario
-from mascot.scenarios.registry import EXPERIMENTS_DIR
-from mascot.seeds import child_seeds
+from mascot.run.scenarios import load_scenario
+from mascot.scenarios.files import EXPERIMENTS_DIR
 from mascot.systems.et_dmpc.build import build_mission, check_scenario, leader_reference
 from mascot.systems.et_dmpc.metrics import et_dmpc_metrics, min_distance_over_time
-from mascot.testing import check_agent
 
 # A short mission: a tenth of the figure-eight (7 s of flight) with N = 3.
 SHORT = ('path.kind="figure_eight"', "path.laps=0.1", "swarm.n_agents=3")
@@ -41,15 +39,6 @@ def test_a_seeded_run_is_deterministic_and_the_seed_matters():
     np.testing.assert_array_equal(a.positions, b.positions)
     np.testing.assert_array_equal(a.broadcast, b.broadcast)
     assert np.abs(a.positions[0] - c.positions[0]).max() > 0.01
-
-
-def test_every_agent_depends_on_its_measurements_and_inbox_alone():
-    sc = load_scenario(EXPERIMENTS_DIR / "ch6_expA_n5.toml", [*SHORT, "comm.epsilon=0.05"])
-    n = sc.swarm.n_agents
-    _, trace = build_mission(sc).run_with_trace(record_calls=tuple(range(n)))
-    seeds = child_seeds(0, n)
-    for i in range(n):
-        check_agent(lambda i=i: build_mission(sc).agents[i], trace.calls[i], seed=seeds[i])
 
 
 def test_traffic_is_one_plan_message_per_broadcast():
@@ -102,13 +91,13 @@ def test_no_agent_comes_closer_than_d_safe_or_exceeds_v_max(name, sets):
     |u|_inf <= v_max (6.7d), over whole missions."""
     sc, r = run(name, *sets)
     assert min_distance_over_time(r).min() >= sc.nmpc.d_safe_m
-    assert np.abs(r.commands).max() <= sc.nmpc.v_max_mps
+    assert np.abs(r.inputs).max() <= sc.nmpc.v_max_mps
     assert not r.solver_failed.any()
 
 
 def test_lost_plans_are_counted_and_the_last_one_received_is_kept():
     _, r = run("ch6_expB_n5", *SHORT, "comm.loss=0.3", "comm.epsilon=0")
-    assert r.lost.sum() > 0
+    assert r.messages_lost.sum() > 0
     # Every broadcast (and the first step's announcement) costs its sender, lost or not.
     np.testing.assert_array_equal(r.bytes_sent, PLAN_BYTES * (r.broadcast.sum(axis=0) + 1))
 

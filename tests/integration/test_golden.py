@@ -7,12 +7,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mascot.scenarios.loading import load_scenario
-from mascot.scenarios.registry import EXPERIMENTS_DIR
-from mascot.seeds import child_seeds
+from mascot.run.registry import runner_for
+from mascot.run.scenarios import load_scenario
+from mascot.scenarios.files import EXPERIMENTS_DIR
+from mascot.systems.et_dmpc.build import build_mission
 from mascot.systems.grid.build import build_grid_mission
+from mascot.systems.online_planner.build import build_coverage_mission
 from mascot.systems.path_nmpc.build import build_swarm_mission
-from mascot.testing import check_agent
+from mascot.testing import check_mission_agents
 
 GOLDEN_DIR = Path(__file__).parents[1] / "golden"
 sys.path.insert(0, str(GOLDEN_DIR))
@@ -37,32 +39,32 @@ def test_the_runtime_reproduces_the_golden_trace(name):
             np.testing.assert_allclose(got, want, rtol=0, atol=ATOL_M, err_msg=key)
 
 
-def _ch4():
-    sc = load_scenario(
-        EXPERIMENTS_DIR / "ch4_sine_n5.toml",
-        ["simulation.max_time_s=3", "swarm.n_agents=3", "swarm.initial_spacing_m=12"],
-    )
-    return lambda: build_swarm_mission(sc)
+# Short missions of every swarm, each exercising what its agents exchange (ch. 4 in recovery
+# then tracking; ch. 7 a rendezvous then the mission).
+CONFORMANCE = {
+    "ch4": ("ch4_sine_n5.toml", [
+        "simulation.max_time_s=3", "swarm.n_agents=3", "swarm.initial_spacing_m=12"]),
+    "ch5": ("ch5_rect_n3.toml", ["simulation.max_time_s=3"]),
+    "ch5-baseline": ("ch5_rect_n3.toml", ["simulation.max_time_s=3", "planner.kind=boustrophedon"]),
+    "ch6": ("ch6_expA_n5.toml", [
+        'path.kind="figure_eight"', "path.laps=0.1", "swarm.n_agents=3", "comm.epsilon=0.05"]),
+    "ch7": ("ch7_grid_n9.toml", [  # a 20 s rendezvous, then 1 s of mission
+        "simulation.max_time_s=1", 'grid.start="random"', "grid.start_box_m=24"]),
+}  # fmt: skip
 
 
-def _ch7():
-    sc = load_scenario(  # a 20 s rendezvous, then 1 s of mission
-        EXPERIMENTS_DIR / "ch7_grid_n9.toml",
-        ["simulation.max_time_s=1", 'grid.start="random"', "grid.start_box_m=24"],
-    )
-    return lambda: build_grid_mission(sc)
-
-
-@pytest.mark.parametrize("system", [_ch4, _ch7], ids=["ch4", "ch7"])
+@pytest.mark.parametrize("system", sorted(CONFORMANCE))
 def test_every_agent_passes_the_conformance_check(system):
-    make = system()
-    mission = make()
-    n = len(mission.agents)
-    result, trace = mission.run_with_trace(record_calls=range(n))
-    assert len(result.time) > 2 and trace.messages_sent.min() > 0
-    seeds = child_seeds(0, n)
-    for i in range(n):
-        check_agent(lambda i=i: make().agents[i], trace.calls[i], seed=seeds[i])
+    """Every agent of every swarm replays bit for bit from its measurements and inbox, keeps
+    to its schedule, and decides within its bounds on an empty, partial, duplicated,
+    reordered or late inbox (`mascot.testing.check_agent`)."""
+    file, overrides = CONFORMANCE[system]
+    sc = load_scenario(EXPERIMENTS_DIR / file, overrides)
+    runner = runner_for(sc)
+    runner.check(sc)
+    build = {"4": build_swarm_mission, "5": build_coverage_mission, "6": build_mission,
+             "7": build_grid_mission}[system[2]]  # fmt: skip
+    check_mission_agents(lambda: build(sc))
 
 
 def test_traffic_is_counted_message_by_message():

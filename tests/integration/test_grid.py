@@ -11,11 +11,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from mascot.apps.compare import load_comparison
-from mascot.apps.pipeline import simulate
 from mascot.errors import ConfigError
 from mascot.metrics.coverage import min_pairwise_distance
-from mascot.scenarios.loading import load_scenario
+from mascot.run.compare import load_comparison
+from mascot.run.pipeline import simulate
+from mascot.run.scenarios import load_scenario
 from mascot.systems.grid.result import GridResult
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"

@@ -52,8 +52,8 @@ NOT_SOURCE = (
 PROBE = """
 import importlib, importlib.metadata, json, sys
 import mascot
-from mascot.apps.bench import benchmark_modules
-from mascot.scenarios.registry import EXPERIMENTS_DIR
+from mascot.benchmarks import benchmark_modules
+from mascot.scenarios.files import EXPERIMENTS_DIR
 
 dist = importlib.metadata.distribution("mascot")
 modules = benchmark_modules()

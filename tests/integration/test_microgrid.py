@@ -6,11 +6,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from mascot.apps.pipeline import simulate
 from mascot.controllers.consensus import MODE_CHARGE, MODE_CURTAIL, MODE_DEFICIT
 from mascot.models.sensors import SensorNoise
-from mascot.scenarios.loading import load_scenario, parse_scenario
-from mascot.scenarios.registry import EXPERIMENTS_DIR
+from mascot.run.pipeline import simulate
+from mascot.run.scenarios import load_scenario, parse_scenario
+from mascot.scenarios.files import EXPERIMENTS_DIR
 
 SENSORS = "sensors.enabled=true"
 
@@ -199,11 +199,12 @@ BEFORE_SENSORS = {
 def test_disabled_sensors_give_the_numbers_from_before_the_sensor_model(name):
     sets, soc_final, max_dev, v_sum = BEFORE_SENSORS[name]
     out = run(name, *sets)
-    # the same arithmetic in the same order: equal to the last bits (1e-13 allows another
-    # CPU's libm); a reading that leaked through would move these by > 1e-6
-    np.testing.assert_allclose(out.result.soc_final, soc_final, rtol=1e-13, atol=0)
-    assert out.metrics["bus_voltage_max_dev_v"] == pytest.approx(max_dev, rel=1e-12)
-    assert out.result.v_bus.sum() == pytest.approx(v_sum, rel=1e-13)
+    # the same arithmetic in the same order: equal to round-off (1e-11 allows another CPU's
+    # libm and SIMD paths: an AMD EPYC gave 2.2e-13 on the bus-voltage sum over the day); a
+    # reading that leaked through would move these by > 1e-6
+    np.testing.assert_allclose(out.result.soc_final, soc_final, rtol=1e-11, atol=0)
+    assert out.metrics["bus_voltage_max_dev_v"] == pytest.approx(max_dev, rel=1e-11)
+    assert out.result.v_bus.sum() == pytest.approx(v_sum, rel=1e-11)
     # disabled means inert: other sensor parameters change nothing
     noisy = run(name, *sets, "sensors.current_offset_a=1.0", "sensors.voltage_noise_v=0.5")
     np.testing.assert_array_equal(noisy.result.v_bus, out.result.v_bus)

@@ -6,7 +6,7 @@ import json
 import pytest
 from PIL import Image
 
-from mascot.scenarios.registry import EXPERIMENTS_DIR
+from mascot.scenarios.files import EXPERIMENTS_DIR
 
 DAY = EXPERIMENTS_DIR / "ch8_example1_day.toml"
 EX2 = EXPERIMENTS_DIR / "ch8_example2_mode4.toml"

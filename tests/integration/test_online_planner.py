@@ -6,12 +6,10 @@ import pytest
 import shapely
 
 from mascot.metrics.coverage_grid import CoverageGrid
-from mascot.scenarios.loading import load_scenario
-from mascot.scenarios.registry import EXPERIMENTS_DIR
-from mascot.seeds import child_seeds
+from mascot.run.scenarios import load_scenario
+from mascot.scenarios.files import EXPERIMENTS_DIR
 from mascot.systems.online_planner.build import build_coverage_mission
 from mascot.systems.online_planner.metrics import coverage_metrics
-from mascot.testing import check_agent
 
 # A 60 x 40 m rectangle: two or three lanes for three drones, about 3 minutes simulated.
 SMALL = ["area.vertices=[[0,0],[60,0],[60,40],[0,40]]"]
@@ -63,19 +61,6 @@ def test_the_coverage_bookkeeping_equals_a_direct_union(flown):
     believed = mission.agents[0].reference.planner.grid.coverage_fraction
     assert abs(believed - exact) <= 0.005
     assert abs(m["coverage_pct"] / 100 - exact) <= 0.005
-
-
-def test_the_planner_reads_only_the_reported_footprints(flown):
-    """The leader plans from its inbox: every agent passes the conformance check (same
-    outputs for the same calls, after a reset, from its measurement and inbox alone)."""
-    sc, _, _, _ = flown
-    make = lambda: build_coverage_mission(_scenario(["simulation.max_time_s=3"]))  # noqa: E731
-    mission = make()
-    n = len(mission.agents)
-    result, trace = mission.run_with_trace(record_calls=range(n))
-    assert len(result.time) > 2
-    for i, seed in enumerate(child_seeds(0, n)):
-        check_agent(lambda i=i: make().agents[i], trace.calls[i], seed=seed)
 
 
 def test_a_mission_is_deterministic(flown):

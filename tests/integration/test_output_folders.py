@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from mascot.scenarios.registry import EXPERIMENTS_DIR
+from mascot.scenarios.files import EXPERIMENTS_DIR
 
 SCENARIO = EXPERIMENTS_DIR / "ch4_sine_n5.toml"
 SHORT = ["--no-plots", "--quiet", "--set", "simulation.max_time_s=2", "--set", "swarm.n_agents=2"]

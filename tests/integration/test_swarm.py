@@ -7,13 +7,14 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
-from mascot.apps.pipeline import simulate
 from mascot.metrics.coverage import covered_region, min_pairwise_distance
-from mascot.scenarios.build import build_path
-from mascot.scenarios.loading import apply_overrides, load_scenario, parse_scenario, read_toml
-from mascot.scenarios.registry import EXPERIMENTS_DIR
+from mascot.run.pipeline import simulate
+from mascot.run.scenarios import load_scenario, parse_scenario
+from mascot.scenarios.files import EXPERIMENTS_DIR
+from mascot.scenarios.loading import apply_overrides, read_toml
+from mascot.swarm.leader_follower.result import LeaderFollowerResult
+from mascot.swarm.world import build_path
 from mascot.systems.path_nmpc.build import initial_positions
-from mascot.systems.path_nmpc.result import SwarmResult
 
 SINE = EXPERIMENTS_DIR / "ch4_sine_n5.toml"
 SHIPPED_LEADER_SPEEDS = [0.7, 0.8, 0.95]  # m/s: the ch. 4 study's leader limits (Sec. 4.6)
@@ -115,7 +116,7 @@ def test_leader_tracks_the_path_and_recovery_freezes_progress():
 def test_result_round_trips_through_npz(tmp_path):
     r = short(3, 5).result
     r.save(tmp_path / "trace.npz")
-    back = SwarmResult.read(tmp_path / "trace.npz")
+    back = LeaderFollowerResult.read(tmp_path / "trace.npz")
     for name in ("positions", "inputs", "z_ref", "recovery", "path_ref", "bandwidth_grid"):
         assert_array_equal(getattr(back, name), getattr(r, name))
     assert back.ts_s == r.ts_s and back.mission_complete == r.mission_complete

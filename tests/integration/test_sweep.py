@@ -15,10 +15,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mascot.apps import reproduce, studies
-from mascot.apps.reproduce import Reproduction, Run, StudyIncomplete, reproduce_study
-from mascot.apps.sweep import load_sweep
-from mascot.scenarios.registry import EXPERIMENTS_DIR
+from mascot.run import reproduce
+from mascot.run.reproduce import StudyIncomplete, reproduce_study
+from mascot.run.sweep import load_sweep
+from mascot.scenarios.files import EXPERIMENTS_DIR
+from mascot.specs.study import Reproduction, Run
 
 SWEEP = """kind = "sweep"
 name = "bits"
@@ -207,8 +208,8 @@ def test_a_study_with_a_failed_run_lists_it_and_keeps_the_others(tmp_path, monke
         summarise=lambda results, out: {"labels": list(results)},
         render=lambda s: {"labels": ", ".join(s["labels"])},
     )  # fmt: skip
-    monkeypatch.setattr(studies, "load_study", lambda name: tiny)
-    from mascot.apps import pipeline
+    monkeypatch.setattr(reproduce, "load_study", lambda name: tiny)
+    from mascot.run import pipeline
 
     real = pipeline.simulate
 

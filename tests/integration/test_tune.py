@@ -11,10 +11,10 @@ from pathlib import Path
 
 import pytest
 
-from mascot.apps import pipeline
-from mascot.apps.tuning import _plan_sensitivity, load_online_scenario, run_tune
 from mascot.errors import ConfigError
-from mascot.scenarios.loading import load_scenario
+from mascot.run import pipeline
+from mascot.run.scenarios import load_scenario
+from mascot.run.tuning import _plan_sensitivity, load_online_scenario, run_tune
 from mascot.systems.online_planner.sensitivity import plot_sensitivity
 from mascot.systems.online_planner.tuning import OBJECTIVE, SEARCH_SPACE, weight_overrides
 

@@ -15,8 +15,9 @@ from mascot.controllers.ocp import OcpSolver
 from mascot.models.dynamics import VelocityLag
 
 TABLE_6_2 = dict(
-    horizon=20, ts=0.1, tau=0.3, v_max=1.0, z_min=0.5, z_max=5.0, q_p=5.0, q_v=2.0, r=1.0,
-    s=5.0, gamma_e=5.0, w_xy=10.0, w_z=2.0, w_cov=5.0, w_bw=1000.0, alpha_b=0.05, z_cov=5.0,
+    horizon=20, model=VelocityLag(ts=0.1, tau=0.3), v_max=1.0, z_min=0.5, z_max=5.0, q_p=5.0,
+    q_v=2.0, r=1.0, s=5.0, gamma_e=5.0, w_xy=10.0, w_z=2.0, w_cov=5.0, w_bw=1000.0, alpha_b=0.05,
+    z_cov=5.0,
     collision_l1=100.0, collision_l2=100.0,
 )  # fmt: skip
 H = 20

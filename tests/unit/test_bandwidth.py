@@ -13,8 +13,9 @@ from numpy.testing import assert_allclose
 
 from mascot.environment.bandwidth import BandwidthField, HotspotField, SampledField, StepField
 from mascot.errors import ConfigError
-from mascot.scenarios.build import build_field
-from mascot.scenarios.loading import parse_scenario, scenario_to_toml
+from mascot.run.scenarios import parse_scenario
+from mascot.scenarios.loading import scenario_to_toml
+from mascot.swarm.world import build_field
 
 B_MIN, B_MAX = 500.0, 5000.0
 BOUNDS = (0.0, 0.0, 160.0, 100.0)  # the default area

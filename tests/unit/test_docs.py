@@ -6,11 +6,12 @@ from pathlib import Path
 import pytest
 from pydantic import BaseModel
 
-from mascot.apps.compare import is_comparison, load_comparison
-from mascot.apps.sweep import is_sweep, load_sweep
+from mascot.run.compare import is_comparison, load_comparison
+from mascot.run.registry import SCENARIO_MODELS
+from mascot.run.scenarios import load_scenario
+from mascot.run.sweep import is_sweep, load_sweep
 from mascot.scenarios.comparison_schema import ComparedRun, ComparisonFile
-from mascot.scenarios.loading import load_scenario
-from mascot.scenarios.registry import SCENARIO_MODELS, named_scenarios
+from mascot.scenarios.files import named_scenarios
 from mascot.scenarios.sweep_schema import SweepFile
 
 DOC = (Path(__file__).resolve().parents[2] / "docs" / "scenarios.md").read_text()
@@ -51,7 +52,7 @@ MARKED = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 
 
 def _blocks():
-    from mascot.apps.reproduce import doc_blocks
+    from mascot.run.reproduce import doc_blocks
 
     for path in MARKED:
         for study, block, body in doc_blocks(path.read_text(encoding="utf-8")):
@@ -64,14 +65,14 @@ def test_published_tables_are_what_the_committed_study_summaries_render(path, st
     `mascot reproduce <study> --docs docs` wrote: no table is typed by hand or left stale."""
     import json
 
-    from mascot.apps.studies import load_study
+    from mascot.run.registry import load_study
 
     summary = json.loads((ROOT / "docs" / "studies" / f"{study}.json").read_text())
     assert body.rstrip("\n") == load_study(study).render(summary)[block].rstrip("\n")
 
 
 def test_every_study_is_published():
-    from mascot.apps.studies import STUDIES
+    from mascot.run.registry import STUDIES
 
     published = {study for _, study, _, _ in (p.values for p in _blocks())}
     assert published == set(STUDIES)

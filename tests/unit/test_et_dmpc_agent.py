@@ -4,8 +4,11 @@ solver stand-in whose plan the test controls."""
 import numpy as np
 
 from mascot.controllers.ocp import OcpSolution
+from mascot.runtime.agent import StepContext
 from mascot.runtime.records import TrajectoryMsg
-from mascot.systems.et_dmpc.agents import AltitudeMap, DmpcAgent, Measurement, TriggerConfig
+from mascot.swarm.altitude import AltitudeMap
+from mascot.swarm.sensing import Measurement
+from mascot.systems.et_dmpc.agents import DmpcAgent, TriggerConfig
 
 H = 20
 
@@ -42,19 +45,25 @@ def event(eps=0.05, t_max=20):
     return TriggerConfig("event", True, False, eps, t_max, 10, 1e-6)
 
 
-def step(a, t, m, inbox):
+def state(p=(0.0, 0.0, 0.0), b=0.5) -> Measurement:
+    return Measurement(np.array(p, dtype=float), np.zeros(3), b)
+
+
+def step(a, k, m, inbox):
     """One control step: the first one has the announcement round before the decision."""
-    out = a.step(t, m, inbox)
-    if out.command is None:
-        assert len(out.outbox) == 1 and t == 0.0  # the first step's announcement
-        out = a.step(t, m, [])
+    rounds = a.schedule(k)
+    assert len(rounds) == (2 if k == 0 else 1)
+    out = a.step(StepContext(k, 0.1 * k, 0), m, inbox)
+    if k == 0:
+        assert out.command is None and len(out.outbox) == 1  # the first step's announcement
+        out = a.step(StepContext(k, 0.0, 1), m, [])
     return out
 
 
 def run(a, steps):
     sent = []
     for k in range(steps):
-        out = step(a, 0.1 * k, Measurement(np.array([0, 0, 2.0, 0, 0, 0]), 0.5), [])
+        out = step(a, k, state((0, 0, 2.0)), [])
         sent.append(bool(out.outbox))
     return np.flatnonzero(sent)
 
@@ -88,11 +97,11 @@ def test_neighbours_plans_are_forward_shifted_from_their_stamp():
     a = agent(event(), solver=Recorder(np.zeros(3)))
     leader_plan = np.zeros((H, 6))
     leader_plan[:, 0] = 0.1 * np.arange(1, H + 1)  # x(3 + r + 1 | 3) = 0.1 (r + 1)
-    m = Measurement(np.zeros(6), 0.5)
-    step(a, 0.0, m, [])
-    step(a, 0.3, m, [TrajectoryMsg(0, 3, leader_plan)])
+    m = state()
+    step(a, 0, m, [])
+    step(a, 3, m, [TrajectoryMsg(0, 3, leader_plan)])
     np.testing.assert_allclose(seen["ref"][1:, 0], leader_plan[:, 0])
-    step(a, 0.8, m, [])  # five steps later, nothing new
+    step(a, 8, m, [])  # five steps later, nothing new
     expected = np.minimum(0.1 * np.arange(6, H + 6), 2.0)  # shifted, then the last row held
     np.testing.assert_allclose(seen["ref"][1:, 0], expected)
 
@@ -100,7 +109,7 @@ def test_neighbours_plans_are_forward_shifted_from_their_stamp():
 def test_an_older_plan_arriving_late_does_not_replace_a_newer_one():
     a = agent(event())
     new, old = np.ones((H, 6)), np.zeros((H, 6))
-    m = Measurement(np.zeros(6), 0.5)
-    step(a, 0.0, m, [])
-    step(a, 0.5, m, [TrajectoryMsg(0, 4, new), TrajectoryMsg(0, 2, old)])
+    m = state()
+    step(a, 0, m, [])
+    step(a, 5, m, [TrajectoryMsg(0, 4, new), TrajectoryMsg(0, 2, old)])
     assert a.knowledge.last_broadcast(0) == 4

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from mascot.apps.folders import MARKER, check_output_folder, is_mascot_folder, staged_folder
 from mascot.errors import ConfigError
+from mascot.run.folders import MARKER, check_output_folder, is_mascot_folder, staged_folder
 
 
 def write_run(folder: Path, text: str = "new") -> None:

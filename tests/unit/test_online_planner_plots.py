@@ -13,7 +13,7 @@ from matplotlib.patches import Rectangle
 from PIL import Image
 
 from mascot.plots.swarm import bandwidth_extent
-from mascot.scenarios.loading import load_scenario
+from mascot.run.scenarios import load_scenario
 from mascot.systems.online_planner.build import build_coverage_mission
 from mascot.systems.online_planner.metrics import coverage_grid
 from mascot.systems.online_planner.plots import (

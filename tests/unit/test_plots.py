@@ -13,18 +13,16 @@ from matplotlib.patches import PathPatch
 from PIL import Image
 
 from mascot.plots.animation import _burn_footprints, save_mission_gif
-from mascot.plots.swarm import bandwidth_extent
+from mascot.plots.swarm import bandwidth_extent, plot_min_distance, recovery_intervals
+from mascot.swarm.leader_follower.result import LeaderFollowerResult
 from mascot.systems.path_nmpc.plots import (
     _ground_triangles,
     plot_altitude_error,
     plot_coverage_2d,
     plot_fov_snapshots,
-    plot_min_distance,
     plot_xy_coordinates,
-    recovery_intervals,
     save_swarm_plots,
 )
-from mascot.systems.path_nmpc.result import SwarmResult
 
 matplotlib.use("Agg")
 
@@ -33,7 +31,7 @@ N_SAMPLES = 300
 RECOVERY_STEPS = [(120, 160), (280, 299)]  # [start, stop) step indices, the last one at the end
 
 
-def synthetic_result(seed: int = 0) -> SwarmResult:
+def synthetic_result(seed: int = 0) -> LeaderFollowerResult:
     """3 agents along a sine path; the leader stops and the followers spread during recovery."""
     rng = np.random.default_rng(seed)
     n_steps = N_SAMPLES - 1
@@ -53,7 +51,7 @@ def synthetic_result(seed: int = 0) -> SwarmResult:
     positions = np.concatenate([xy, z[:, :, None]], axis=2)
 
     path_s = np.linspace(0.0, s[-1] + 2.0, 400)
-    return SwarmResult(
+    return LeaderFollowerResult(
         time=time,
         positions=positions,
         inputs=np.diff(positions, axis=0) / TS_S,
@@ -78,7 +76,7 @@ def synthetic_result(seed: int = 0) -> SwarmResult:
     )
 
 
-def covered_area(result: SwarmResult) -> shapely.Geometry:
+def covered_area(result: LeaderFollowerResult) -> shapely.Geometry:
     """Union of every square footprint of every sample, m^2."""
     xy = result.positions[:, :, :2].reshape(-1, 2)
     r = result.half_sides.reshape(-1)
@@ -86,7 +84,7 @@ def covered_area(result: SwarmResult) -> shapely.Geometry:
 
 
 @pytest.fixture(scope="module")
-def result() -> SwarmResult:
+def result() -> LeaderFollowerResult:
     return synthetic_result()
 
 

@@ -21,8 +21,11 @@ def test_top_level_all_is_exact():
         "plots",
         "scenarios",
         "apps",
-        "studies",
+        "benchmarks",
+        "run",
         "runtime",
+        "specs",
+        "swarm",
         "seeds",
         "systems",
         "testing",
@@ -53,6 +56,8 @@ def test_no_module_lists_a_name_it_does_not_define():
     # The walk reached the modules of every chapter (it is not vacuously empty).
     assert {
         "mascot.controllers.coverage_nmpc",
+        "mascot.swarm.mission",
+        "mascot.run.registry",
         "mascot.planners.grid_formation",
         "mascot.controllers.consensus",
         "mascot.systems.microgrid.plots",

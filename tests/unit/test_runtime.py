@@ -10,10 +10,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mascot.models.dynamics import SingleIntegrator
-from mascot.runtime.agent import Post, StepOutput
-from mascot.runtime.executor import MAX_ROUNDS, LockstepExecutor
+from mascot.runtime.agent import Post, StepContext, StepOutput
+from mascot.runtime.executor import MAX_ROUNDS, LockstepExecutor, ProtocolError
 from mascot.runtime.messages import MESSAGE_TYPES, Message, array, decode, message
-from mascot.runtime.plant import Plant
+from mascot.runtime.plant import ModelPlant
 from mascot.runtime.records import (
     PlanMsg,
     ReferenceMsg,
@@ -22,9 +22,9 @@ from mascot.runtime.records import (
     SwarmStateMsg,
     TrajectoryMsg,
 )
-from mascot.runtime.trace import SwarmTrace
 from mascot.runtime.transport import IdealTransport, LossyTransport
 from mascot.seeds import child_seeds
+from mascot.swarm.trace import SwarmTrace
 from mascot.testing import check_agent
 
 floats = st.floats(allow_nan=True, allow_infinity=True, width=64)
@@ -101,31 +101,39 @@ class Echo:
     """Round 0: broadcast its position; round 1: command the mean of what it heard, plus a
     seeded random term (so the seed matters)."""
 
+    bounds = (np.full(3, -np.inf), np.full(3, np.inf))
+    SCHEDULE = (frozenset({StateMsg}), frozenset())
+
     def __init__(self, index):
         self.index = index
 
     def reset(self, seed):
         self.rng = np.random.default_rng(seed)
-        self._t = None
 
-    def step(self, t, measurement, inbox):
-        if t != self._t:
-            self._t = t
-            msg = StateMsg(self.index, int(round(t / 0.1)), measurement, np.zeros(3))
+    def schedule(self, k):
+        return self.SCHEDULE
+
+    def step(self, ctx, measurement, inbox):
+        if ctx.round == 0:
+            msg = StateMsg(self.index, ctx.k, measurement, np.zeros(3))
             return StepOutput(None, [Post(msg)], {})
         heard = np.mean([m.position for m in inbox], axis=0) if inbox else measurement
         u = 0.5 * (heard - measurement) + 1e-3 * self.rng.standard_normal(3)
         return StepOutput(u, [], {"heard": len(inbox)})
 
 
-def _run(agents, seed=0, steps=20, **kw):
+def _sense(k, t, plant):
+    return list(plant.positions.copy())
+
+
+def _run(agents, seed=0, steps=20, transport=None, **kw):
     x0 = np.array([[0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [0.0, 4.0, 0.0]])[: len(agents)]
-    plant = Plant(SingleIntegrator(0.1), x0)
-    ex = LockstepExecutor(agents, plant, lambda k, t, x: list(x.copy()), ts=0.1)
+    plant = ModelPlant(SingleIntegrator(0.1), x0)
+    ex = LockstepExecutor(agents, plant, _sense, ts=0.1, transport=transport)
     return ex.run(steps, seed=seed, **kw)
 
 
-def test_the_executor_runs_rounds_until_everyone_decides_and_is_deterministic():
+def test_the_executor_runs_the_declared_rounds_and_is_deterministic():
     a = _run([Echo(i) for i in range(3)], record_calls=[1])
     b = _run([Echo(i) for i in range(3)])
     c = _run([Echo(i) for i in range(3)], seed=1)
@@ -137,16 +145,55 @@ def test_the_executor_runs_rounds_until_everyone_decides_and_is_deterministic():
     spread = np.ptp(a.states[-1], axis=0).max()
     assert spread < 0.3 * np.ptp(a.states[0], axis=0).max()  # 0.925^20 = 0.21
     assert a.messages_sent.tolist() == [20, 20, 20]
-    assert len(a.calls[1]) == 40 and a.calls[1][0].command is None
+    calls = a.calls[1]
+    assert len(calls) == 40 and calls[0].command is None
+    # The executor tells the agent where it is: step, time, round.
+    assert [c.ctx for c in calls[:4]] == [
+        StepContext(0, 0.0, 0), StepContext(0, 0.0, 1), StepContext(1, 0.1, 0),
+        StepContext(1, 0.1, 1),
+    ]  # fmt: skip
 
 
-def test_an_agent_that_never_decides_is_a_protocol_error():
-    class Mute(Echo):
-        def step(self, t, measurement, inbox):
-            return StepOutput(None, [], {})
+def test_agents_with_fewer_rounds_are_not_stepped_in_the_others_later_rounds():
+    class Quick(Echo):  # decides in one round, from what arrived before
+        SCHEDULE = (frozenset(),)
 
-    with pytest.raises(RuntimeError, match=f"after {MAX_ROUNDS} exchange rounds"):
-        _run([Echo(0), Mute(1)])
+        def step(self, ctx, measurement, inbox):
+            assert ctx.round == 0
+            return StepOutput(np.zeros(3), [], {"heard": len(inbox)})
+
+    trace = _run([Echo(0), Quick(1), Echo(2)], record_calls=[1])
+    assert trace.rounds.tolist() == [2] * 20 and len(trace.calls[1]) == 20
+    # Quick hears, at step k, the states posted in round 0 of step k - 1 (after its call).
+    assert trace.agent_info[1]["heard"].tolist() == [0] + [2] * 19
+
+
+@pytest.mark.parametrize(
+    "fault, message",
+    [
+        ("mute", "no command in its last round"),
+        ("early", "a command before its last round"),
+        ("undeclared", "does not declare"),
+        ("long", f"at most {MAX_ROUNDS}"),
+    ],
+)
+def test_an_agent_that_breaks_its_schedule_is_a_protocol_error(fault, message):
+    class Broken(Echo):
+        def schedule(self, k):
+            return (frozenset(),) * (MAX_ROUNDS + 1) if fault == "long" else self.SCHEDULE
+
+        def step(self, ctx, measurement, inbox):
+            out = super().step(ctx, measurement, inbox)
+            if fault == "mute":
+                return StepOutput(None, out.outbox, {})
+            if fault == "early":
+                return StepOutput(np.zeros(3), out.outbox, {})
+            if fault == "undeclared" and ctx.round == 1:
+                return StepOutput(out.command, [Post(RiskMsg(self.index, ctx.k, 0.0))], {})
+            return out
+
+    with pytest.raises(ProtocolError, match=message):
+        _run([Echo(0), Broken(1)])
 
 
 def test_the_stop_rule_ends_the_run_after_its_step():
@@ -164,8 +211,8 @@ def test_check_agent_passes_an_honest_agent_and_catches_the_dishonest():
     world = {"x": 0.0}
 
     class Peeking(Echo):  # reads a global the replay does not reproduce
-        def step(self, t, measurement, inbox):
-            out = super().step(t, measurement, inbox)
+        def step(self, ctx, measurement, inbox):
+            out = super().step(ctx, measurement, inbox)
             world["x"] += 1.0
             if out.command is None:
                 return out
@@ -181,14 +228,37 @@ def test_check_agent_passes_an_honest_agent_and_catches_the_dishonest():
         value: float
 
     class Unregistered(Echo):
-        def step(self, t, measurement, inbox):
-            out = super().step(t, measurement, inbox)
+        def step(self, ctx, measurement, inbox):
+            out = super().step(ctx, measurement, inbox)
             return StepOutput(out.command, [Post(Raw(2, 0, 1.0))], out.info)
 
-    with pytest.raises(TypeError, match="not a registered message"):
-        _run([Echo(0), Echo(1), Unregistered(2)])  # the transport cannot size it
+    with pytest.raises(ProtocolError, match="does not declare"):
+        _run([Echo(0), Echo(1), Unregistered(2)])
     with pytest.raises(AssertionError, match="not a registered message"):
         check_agent(lambda: Unregistered(2), trace.calls[2], seed=seed)
+
+
+def test_check_agent_catches_an_agent_that_needs_every_message():
+    """An agent that fails on an empty or partial inbox (here: it indexes the others' states
+    by position in its inbox) passes the replay but not the lost-message legs."""
+
+    class Fragile(Echo):
+        def step(self, ctx, measurement, inbox):
+            if ctx.round == 0:
+                return super().step(ctx, measurement, inbox)
+            first, second = inbox[0].position, inbox[1].position  # two states, always
+            return StepOutput(0.5 * (first + second) / 2 - 0.5 * measurement, [], {})
+
+    trace = _run([Echo(0), Echo(1), Fragile(2)], record_calls=[2])
+    with pytest.raises(AssertionError, match="with an empty inbox: the agent raised IndexError"):
+        check_agent(lambda: Fragile(2), trace.calls[2], seed=child_seeds(0, 3)[2])
+
+    class Unbounded(Echo):  # its command leaves the bounds it declares
+        bounds = (np.full(3, -0.1), np.full(3, 0.1))
+
+    trace = _run([Echo(0), Echo(1), Unbounded(2)], record_calls=[2])
+    with pytest.raises(AssertionError, match="leaves the bounds"):
+        check_agent(lambda: Unbounded(2), trace.calls[2], seed=child_seeds(0, 3)[2])
 
 
 def test_array_fields_may_vary_only_in_their_leading_dimension():
@@ -197,52 +267,42 @@ def test_array_fields_may_vary_only_in_their_leading_dimension():
 
 
 def test_the_lossy_transport_without_loss_or_delay_is_the_ideal_one():
-    from mascot.runtime.transport import LossyTransport
-
     ideal = _run([Echo(i) for i in range(3)], seed=4)
-    plant = Plant(SingleIntegrator(0.1), np.array([[0.0, 0, 0], [4.0, 0, 0], [0.0, 4.0, 0]]))
-    ex = LockstepExecutor(
-        [Echo(i) for i in range(3)], plant, lambda k, t, x: list(x.copy()), ts=0.1,
-        transport=LossyTransport(),
-    )  # fmt: skip
-    lossless = ex.run(20, seed=4)
+    lossless = _run([Echo(i) for i in range(3)], seed=4, transport=LossyTransport())
     np.testing.assert_array_equal(lossless.states, ideal.states)
     np.testing.assert_array_equal(lossless.bytes_sent, ideal.bytes_sent)
 
 
 class Stamps(Echo):
-    """Records the stamps of what it hears at each step's first call."""
+    """Records the stamps of what it hears in each step's deciding round."""
 
     def reset(self, seed):
         super().reset(seed)
         self.heard = []
 
-    def step(self, t, measurement, inbox):
-        if t != self._t:
-            self.heard.append((int(round(t / 0.1)), sorted(m.stamp for m in inbox)))
-        return super().step(t, measurement, inbox)
+    def step(self, ctx, measurement, inbox):
+        if ctx.round == 1:
+            self.heard.append((ctx.k, sorted(m.stamp for m in inbox)))
+        return super().step(ctx, measurement, inbox)
 
 
 def _lossy_run(loss, delay, seed=0, steps=400):
-    from mascot.runtime.transport import LossyTransport
-
     agents = [Stamps(i) for i in range(3)]
     transport = LossyTransport(loss=loss, delay_steps=delay)
-    x0 = np.array([[0.0, 0, 0], [4.0, 0, 0], [0.0, 4.0, 0]])
-    ex = LockstepExecutor(
-        agents, Plant(SingleIntegrator(0.1), x0), lambda k, t, x: list(x.copy()), ts=0.1,
-        transport=transport,
-    )  # fmt: skip
-    trace = ex.run(steps, seed=seed)
+    trace = _run(agents, seed=seed, steps=steps, transport=transport)
     return agents, transport, trace
 
 
-def test_a_delay_in_steps_delivers_each_message_that_many_steps_late():
+def test_a_delay_in_steps_delivers_each_message_that_many_steps_after_the_ideal_channel():
+    """Round 0 posts states that the ideal channel delivers in round 1 of the same step; with
+    a delay of 2 steps they arrive in round 1 of the step two later."""
     agents, transport, _ = _lossy_run(0.0, 2, steps=10)
     for k, stamps in agents[0].heard:
         # what was posted in step k - 2 (by the two others), nothing newer
         assert stamps == ([k - 2, k - 2] if k >= 2 else [])
-    assert transport.lost.sum() == 0
+    assert transport.messages_lost.sum() == 0
+    ideal, _, _ = _lossy_run(0.0, 0, steps=10)
+    assert all(stamps == [k, k] for k, stamps in ideal[0].heard)
 
 
 def test_losses_are_seeded_and_have_the_asked_rate():
@@ -250,7 +310,7 @@ def test_losses_are_seeded_and_have_the_asked_rate():
     _, t2, b = _lossy_run(0.2, 0, seed=7)
     np.testing.assert_array_equal(a.states, b.states)  # the same copies lost
     copies = 400 * 3 * 2  # steps x senders x recipients
-    lost = int(t1.lost.sum())
+    lost = int(t1.messages_lost.sum())
     assert lost + int(t1.delivered.sum()) == copies
     # binomial(2400, 0.2): mean 480, sd 19.6; 5 sd either side
     assert abs(lost - 480) < 5 * 19.6
@@ -260,8 +320,6 @@ def test_losses_are_seeded_and_have_the_asked_rate():
 
 
 def test_lossy_transport_refuses_impossible_settings():
-    from mascot.runtime.transport import LossyTransport
-
     with pytest.raises(ValueError, match="loss"):
         LossyTransport(loss=1.5)
     with pytest.raises(ValueError, match="delay_steps"):
@@ -269,14 +327,16 @@ def test_lossy_transport_refuses_impossible_settings():
 
 
 def _arrivals(transport, steps: int = 200):
-    """(sent at, arrived at) of one message per step from agent 0 to agent 1."""
+    """(sent at, arrived at) of one message per step from agent 0 to agent 1, sent in round 0
+    and read in round 1 of each step (so the ideal channel delivers it the same step)."""
     transport.reset(2, seed=5)
     got = []
     for k in range(steps + 30):
-        transport.tick(k)
-        got += [(m.stamp, k) for m in transport.deliver(1)]
+        transport.tick(k, 0)
         if k < steps:
             transport.send(StateMsg(0, k, np.zeros(3), np.zeros(3)), None)
+        transport.tick(k, 1)
+        got += [(m.stamp, k) for m in transport.deliver(1)]
     return got
 
 

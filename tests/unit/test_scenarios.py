@@ -7,9 +7,10 @@ import shapely
 from numpy.testing import assert_array_equal
 
 from mascot.errors import ConfigError
-from mascot.scenarios.loading import parse_scenario, scenario_to_toml
-from mascot.scenarios.registry import DEFAULT_STRATEGY, find_scenario, named_scenarios
-from mascot.scenarios.schema import AreaConfig
+from mascot.run.scenarios import DEFAULT_STRATEGY, parse_scenario
+from mascot.scenarios.files import find_scenario, named_scenarios
+from mascot.scenarios.loading import scenario_to_toml
+from mascot.swarm.schema import AreaConfig
 from mascot.systems.grid.schema import SwarmGridScenario
 from mascot.systems.microgrid.schema import MicrogridScenario
 from mascot.systems.path_nmpc.schema import SwarmPathScenario

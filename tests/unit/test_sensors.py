@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from mascot.errors import ConfigError
 from mascot.models.sensors import SensorNoise, quantise, sensor_read
-from mascot.scenarios.loading import parse_scenario
+from mascot.run.scenarios import parse_scenario
 from mascot.systems.microgrid.schema import Sensors
 
 P = Sensors().params()  # the documented defaults

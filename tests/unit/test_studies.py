@@ -1,4 +1,4 @@
-"""The study engine (`mascot.studies`): plans, hashes, failure records, resume, aggregation and
+"""The study engine (`mascot.run.engine`): plans, hashes, failure records, resume, aggregation and
 the executor checks. Runs are Example 1's microgrid over 10 simulated minutes at dT = 1 s
 (milliseconds each once numba has compiled the loop)."""
 
@@ -15,16 +15,15 @@ import time
 import pytest
 from numpy.random import SeedSequence
 
-from mascot.apps import pipeline
 from mascot.errors import ConfigError
-from mascot.scenarios.loading import load_scenario, parse_scenario
-from mascot.scenarios.registry import EXPERIMENTS_DIR
+from mascot.run import engine, pipeline
+from mascot.run.aggregate import Stat, aggregate, csv_text, numeric_scalars
+from mascot.run.engine import Tally, run_plan
+from mascot.run.executors import open_executor
+from mascot.run.scenarios import load_scenario, parse_scenario
+from mascot.scenarios.files import EXPERIMENTS_DIR
 from mascot.seeds import child_seeds
-from mascot.studies import engine
-from mascot.studies.aggregate import Stat, aggregate, csv_text, numeric_scalars
-from mascot.studies.engine import Tally, run_plan
-from mascot.studies.executors import open_executor
-from mascot.studies.plan import RunSpec, product_points
+from mascot.specs.plan import RunSpec, product_points
 
 DAY = EXPERIMENTS_DIR / "ch8_example1_day.toml"
 SHORT = ["simulation.duration_s=600", "output.plots=false"]

@@ -25,14 +25,14 @@ from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from mascot.apps.studies import STUDIES
 from mascot.errors import ConfigError
-from mascot.studies.aggregate import flatten
+from mascot.run.aggregate import flatten
+from mascot.run.registry import STUDIES
 
 if TYPE_CHECKING:
-    from mascot.apps.sweep import Sweep, SweepResult
-    from mascot.apps.tuning import TrialTally
-    from mascot.studies.engine import Tally
+    from mascot.run.engine import Tally
+    from mascot.run.sweep import Sweep, SweepResult
+    from mascot.run.tuning import TrialTally
 
 app = typer.Typer(
     add_completion=False,
@@ -236,7 +236,7 @@ def summary_table(metrics: dict) -> Table:
 
 # ------------------------------------------------------------------------- commands
 def _scenario_path(name: str) -> Path:
-    from mascot.scenarios.registry import find_scenario
+    from mascot.scenarios.files import find_scenario
 
     return find_scenario(name)
 
@@ -256,8 +256,9 @@ def run(
     quiet: QuietOption = False,
 ) -> None:
     """Run a scenario and write metrics.json, trace.npz, scenario.resolved.toml and plots."""
-    from mascot.apps.pipeline import run_scenario, runner_for
-    from mascot.scenarios.loading import load_scenario
+    from mascot.run.pipeline import run_scenario
+    from mascot.run.registry import runner_for
+    from mascot.run.scenarios import load_scenario
 
     try:
         path = _scenario_path(scenario)
@@ -298,10 +299,10 @@ def validate(
     overrides: SetOption = None,
 ) -> None:
     """Check a scenario, comparison or sweep file (and overrides) without running it."""
-    from mascot.apps.compare import is_comparison, load_comparison
-    from mascot.apps.pipeline import runner_for
-    from mascot.apps.sweep import is_sweep, load_sweep
-    from mascot.scenarios.loading import load_scenario
+    from mascot.run.compare import is_comparison, load_comparison
+    from mascot.run.registry import runner_for
+    from mascot.run.scenarios import load_scenario
+    from mascot.run.sweep import is_sweep, load_sweep
 
     try:
         path = _scenario_path(scenario)
@@ -329,8 +330,8 @@ def validate(
 @app.command(name="list")
 def list_scenarios() -> None:
     """List the scenarios shipped with mascot: `mascot run NAME` runs one."""
+    from mascot.scenarios.files import named_scenarios
     from mascot.scenarios.loading import read_toml
-    from mascot.scenarios.registry import named_scenarios
 
     table = Table("name", "kind", "description", show_lines=False)
     for name, path in named_scenarios().items():
@@ -373,8 +374,8 @@ def reproduce(
     A run whose metrics are stored for the same resolved scenario is reused (an interrupted
     study resumes); after changing the code, use --fresh. A failed run does not stop the
     others; the report then lists the failures (exit 1) and a rerun retries only them."""
-    from mascot.apps.reproduce import StudyIncomplete, reproduce_study
-    from mascot.apps.studies import load_study
+    from mascot.run.registry import load_study
+    from mascot.run.reproduce import StudyIncomplete, reproduce_study
 
     if study not in STUDIES:
         raise _fail(f"study: {study!r} has no reproduction; allowed: {', '.join(STUDIES)}")
@@ -462,9 +463,9 @@ def sweep(
     write runs/LABEL/metrics.json, summary.json and summary.csv (mean, std per point).
 
     A failed run does not stop the others: it is listed (exit 1) and --resume retries it."""
-    from mascot.apps.sweep import load_sweep, point_name, run_sweep
-    from mascot.studies.engine import check_study_folder
-    from mascot.studies.executors import open_executor
+    from mascot.run.engine import check_study_folder
+    from mascot.run.executors import open_executor
+    from mascot.run.sweep import load_sweep, point_name, run_sweep
 
     try:
         with open_executor(engine, jobs=jobs, address=address) as executor:
@@ -511,8 +512,8 @@ def compare(
     quiet: QuietOption = False,
 ) -> None:
     """Run several strategies on the same path and bandwidth; compare area and circularity."""
-    from mascot.apps.compare import HEADLINE_KEYS, load_comparison, run_comparison
-    from mascot.apps.pipeline import runner_for
+    from mascot.run.compare import load_comparison, run_comparison
+    from mascot.run.registry import runner_for
 
     try:
         path = _scenario_path(comparison)
@@ -539,7 +540,7 @@ def compare(
         for label in table:
             view.add_column(escape(label), justify="right")
         view.add_column("unit")
-        for key in HEADLINE_KEYS:
+        for key in spec.headline_keys:
             view.add_row(key, *(shown(table[label][key]) for label in table), unit_of(key))
         out.print(view)
     out.print(f"results in {escape(str(target))}", highlight=False, soft_wrap=True)
@@ -599,8 +600,8 @@ def tune(
 
     Running it again with the same output folder (or --storage and --study-name) continues
     the study up to --trials trials. A trial whose mission fails is recorded as failed."""
-    from mascot.apps.tuning import load_online_scenario, run_tune
-    from mascot.studies.executors import open_executor
+    from mascot.run.executors import open_executor
+    from mascot.run.tuning import load_online_scenario, run_tune
     from mascot.systems.online_planner.tuning import OBJECTIVE, SEARCH_SPACE
 
     try:
@@ -686,8 +687,8 @@ def sensitivity(
     """Vary one shared NMPC weight of an online_planner scenario, the others as they are:
     plot coverage, mission duration, control effort and path length against it (thesis Figs.
     5.7.1-5.7.4), the scenario's own value in red, to sensitivity.png and sensitivity.json."""
-    from mascot.apps.tuning import load_online_scenario, parse_values, run_sensitivity
-    from mascot.studies.executors import open_executor
+    from mascot.run.executors import open_executor
+    from mascot.run.tuning import load_online_scenario, parse_values, run_sensitivity
     from mascot.systems.online_planner.tuning import check_weight
 
     try:
@@ -741,7 +742,7 @@ def bench(
     quick: Annotated[bool, typer.Option("--quick", help="Shorter measurements.")] = False,
 ) -> None:
     """Measure the performance targets (ratios against baselines measured in the same run)."""
-    from mascot.apps.bench import run_benchmarks
+    from mascot.benchmarks import run_benchmarks
 
     rows = run_benchmarks(quick=quick, console=console)
     table = Table("benchmark", "measured", "baseline", "ratio", "target", "ok")

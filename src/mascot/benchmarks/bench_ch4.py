@@ -11,10 +11,10 @@ import time
 
 import numpy as np
 
-from mascot.apps.bench import BenchRow, one_core
-from mascot.apps.pipeline import simulate
-from mascot.scenarios.loading import load_scenario
-from mascot.scenarios.registry import EXPERIMENTS_DIR
+from mascot.benchmarks import BenchRow, one_core
+from mascot.run.pipeline import simulate
+from mascot.run.scenarios import load_scenario
+from mascot.scenarios.files import EXPERIMENTS_DIR
 
 
 def _solve_ms(backend: str, max_time_s: float) -> tuple[float, float]:

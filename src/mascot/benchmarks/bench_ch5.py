@@ -14,9 +14,9 @@ import time
 
 import numpy as np
 
-from mascot.apps.bench import BenchRow, one_core
-from mascot.scenarios.loading import load_scenario
-from mascot.scenarios.registry import EXPERIMENTS_DIR
+from mascot.benchmarks import BenchRow, one_core
+from mascot.run.scenarios import load_scenario
+from mascot.scenarios.files import EXPERIMENTS_DIR
 
 PLANNER_TARGET_MS = 0.5
 FLAT_TARGET = 1.5  # last 500 steps / first 500 steps

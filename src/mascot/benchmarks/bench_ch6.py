@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from mascot.apps.bench import BenchRow, one_core
-from mascot.scenarios.loading import load_scenario
-from mascot.scenarios.registry import EXPERIMENTS_DIR
+from mascot.benchmarks import BenchRow, one_core
+from mascot.run.scenarios import load_scenario
+from mascot.scenarios.files import EXPERIMENTS_DIR
 
 SOLVE_TARGET_MS = 1.0
 TRIGGER_TARGET_MS = 0.1
@@ -56,9 +56,9 @@ def _backends() -> list[tuple[str, list[str]]]:
 
 def _sweep_rate(jobs: int, quick: bool) -> tuple[float, int]:
     """Runs per minute of the experiment-A sweep's points, one seed each, on `jobs` processes."""
-    from mascot.apps.sweep import load_sweep
-    from mascot.studies.engine import run_plan
-    from mascot.studies.executors import open_executor
+    from mascot.run.engine import run_plan
+    from mascot.run.executors import open_executor
+    from mascot.run.sweep import load_sweep
 
     sweep = load_sweep(EXPERIMENTS_DIR / "ch6_expA_sweep.toml")
     k = sweep.spec.seeds  # the plan is point-major: the first run of each point

@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import time
 
-from mascot.apps.bench import BenchRow, one_core
-from mascot.apps.pipeline import simulate
-from mascot.scenarios.loading import load_scenario
-from mascot.scenarios.registry import EXPERIMENTS_DIR
+from mascot.benchmarks import BenchRow, one_core
+from mascot.run.pipeline import simulate
+from mascot.run.scenarios import load_scenario
+from mascot.scenarios.files import EXPERIMENTS_DIR
 
 
 def _timed(name: str, overrides: list[str]) -> tuple[float, float]:

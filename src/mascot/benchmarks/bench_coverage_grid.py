@@ -19,7 +19,7 @@ import time
 import numpy as np
 import shapely
 
-from mascot.apps.bench import BenchRow, one_core
+from mascot.benchmarks import BenchRow, one_core
 from mascot.metrics.coverage_grid import CoverageGrid
 
 FLAT_TARGET = 1.5  # last / first 500 steps, median cost per step

@@ -13,11 +13,11 @@ import time
 
 import numpy as np
 
-from mascot.apps.bench import BenchRow, one_core
+from mascot.benchmarks import BenchRow, one_core
 from mascot.models.dynamics import SingleIntegrator
-from mascot.runtime.agent import Post, StepOutput
+from mascot.runtime.agent import Post, StepContext, StepOutput
 from mascot.runtime.executor import LockstepExecutor
-from mascot.runtime.plant import Plant
+from mascot.runtime.plant import ModelPlant
 from mascot.runtime.records import StateMsg
 
 TARGET_US = 20.0
@@ -30,18 +30,20 @@ class _Null:
     def __init__(self, index: int, rounds: int) -> None:
         self.index, self.rounds = index, rounds
         self._u = np.zeros(3)
+        self._schedule = (frozenset({StateMsg}),) + (frozenset(),) * (rounds - 1)
 
     def reset(self, seed: int) -> None:
-        self._t, self._r = None, 0
+        pass
 
-    def step(self, t, measurement, inbox):
-        if t != self._t:
-            self._t, self._r = t, 0
-            return StepOutput(None, [Post(StateMsg(self.index, 0, measurement, self._u))], {})
-        self._r += 1
-        if self._r < self.rounds - 1:
+    def schedule(self, k: int):
+        return self._schedule
+
+    def step(self, ctx, measurement, inbox):
+        if ctx.round == 0:
+            return StepOutput(None, [Post(StateMsg(self.index, ctx.k, measurement, self._u))], {})
+        if ctx.round < self.rounds - 1:
             return StepOutput(None, [], {})
-        return StepOutput(self._u, [], {"r": self._r})
+        return StepOutput(self._u, [], {"r": ctx.round})
 
 
 def _bare(agents, x: np.ndarray, steps: int, model) -> None:
@@ -54,8 +56,9 @@ def _bare(agents, x: np.ndarray, steps: int, model) -> None:
         u = []
         for r in range(agents[0].rounds):
             now = []
+            ctx = StepContext(k, t, r)
             for agent in agents:
-                out = agent.step(t, x[agent.index], heard)
+                out = agent.step(ctx, x[agent.index], heard)
                 now += [p.message for p in out.outbox]
                 if r == agents[0].rounds - 1:
                     u.append(out.command)
@@ -67,7 +70,9 @@ def _per_agent_step_us(rounds: int, steps: int) -> tuple[float, float]:
     model = SingleIntegrator(0.1)
     x0 = np.zeros((N_AGENTS, 3))
     agents = [_Null(i, rounds) for i in range(N_AGENTS)]
-    executor = LockstepExecutor(agents, Plant(model, x0), lambda k, t, x: x, ts=0.1)
+    executor = LockstepExecutor(
+        agents, ModelPlant(model, x0), lambda k, t, plant: plant.positions, ts=0.1
+    )
     with one_core():
         t0 = time.perf_counter()
         executor.run(steps)

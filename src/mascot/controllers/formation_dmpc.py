@@ -49,15 +49,15 @@ ALTITUDE_PENALTY = 1.0e4
 class DmpcSettings:
     """Everything that fixes one agent's problem (Table 6.2 gives the thesis' values).
 
-    horizon H_P; ts s; tau s; v_max m/s; z_min, z_max m (6.7e); neighbours K; bandwidth_aware
+    horizon H_P; model: the velocity-lag model (6.1)-(6.4) (Ts, tau), the object the plant
+    integrates too; v_max m/s; z_min, z_max m (6.7e); neighbours K; bandwidth_aware
     selects (6.10) over (6.8); q_p, q_v, r, s, gamma_e the weights of (6.9); w_xy, w_z, w_cov,
     w_bw the extra ones of (6.10); alpha_b (bandwidth unit)/m^2 of (6.11); z_cov m the coverage
     altitude; collision_l1 per m^2, collision_l2 per m^4 the slack penalties of (6.12).
     """
 
     horizon: int
-    ts: float
-    tau: float
+    model: VelocityLag
     v_max: float
     z_min: float
     z_max: float
@@ -117,7 +117,7 @@ class StageParams:
 def dmpc_ocp(cfg: DmpcSettings) -> StageOcp:
     """The stage-form problem (6.7) with the cost (6.8) or (6.10) for `cfg`, stated once per
     settings (every agent of a swarm, every run of a study, shares it)."""
-    lag = VelocityLag(ts=cfg.ts, tau=cfg.tau)
+    lag = cfg.model
     layout = StageParams(cfg.neighbours)
     x = ca.SX.sym("x", 9)
     u = ca.SX.sym("u", 3)

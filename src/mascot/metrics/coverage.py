@@ -1,4 +1,5 @@
-"""Metrics of a swarm coverage mission: pure functions of a `SwarmResult`.
+"""Metrics of a swarm coverage mission: pure functions of a swarm result (any object with the
+`SwarmTrace` fields they read, `Flown`).
 
 `swarm_metrics` returns the dictionary written to `metrics.json`: stable snake_case keys with
 their unit in the name; a value that is undefined (an RMSE over no sample) is None (JSON null).
@@ -7,16 +8,17 @@ All values are deterministic functions of the trace except the wall-clock ones i
 
 from __future__ import annotations
 
+from typing import Protocol
+
 import numpy as np
 import shapely
 
 from mascot.models.camera import swept_footprints
-from mascot.systems.path_nmpc.result import SwarmResult
 
 __all__ = [
     "TIMING_KEYS",
+    "Flown",
     "covered_region",
-    "efficiency",
     "finite_or_none",
     "min_pairwise_distance",
     "rising_edges",
@@ -26,23 +28,30 @@ __all__ = [
 TIMING_KEYS = ("solve_ms_median", "solve_ms_p95", "solve_ms_max")
 
 
+class Flown(Protocol):
+    """What these metrics read of a swarm result: time (T+1,) s, positions (T+1, N, 3) m, the
+    camera aperture deg, the control period s."""
+
+    time: np.ndarray
+    positions: np.ndarray
+    aperture_deg: float
+    ts_s: float
+
+    @property
+    def n_agents(self) -> int: ...
+
+
 def swept_area(positions: np.ndarray, *, aperture_deg: float) -> shapely.Geometry:
     """Union of the footprints swept between consecutive samples of positions (T, N, 3) m."""
     return shapely.union_all(swept_footprints(positions, aperture_deg=aperture_deg).ravel())
 
 
-def covered_region(result: SwarmResult) -> shapely.Geometry:
+def covered_region(result: Flown) -> shapely.Geometry:
     """Union of all footprints over the mission (exact for the piecewise-linear motion)."""
     return swept_area(result.positions, aperture_deg=result.aperture_deg)
 
 
-def efficiency(result: SwarmResult) -> float:
-    """Efficiency index eta = 1 - T_S / T_tot, Eq. (4.20)."""
-    t_tot = result.time[-1]
-    return float(1.0 - result.recovery.sum() * result.ts_s / t_tot) if t_tot > 0 else 1.0
-
-
-def min_pairwise_distance(result: SwarmResult) -> np.ndarray:
+def min_pairwise_distance(result: Flown) -> np.ndarray:
     """(T+1,) m, smallest planar distance between any two agents at each sample (as in (4.5));
     inf for a single agent."""
     if result.n_agents < 2:

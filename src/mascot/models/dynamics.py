@@ -1,7 +1,7 @@
 """Agent dynamics as objects: a NumPy step for the plant and its CasADi twin for prediction.
 
 The NMPC of an agent predicts with `step_casadi` of the same object whose `step` the plant
-(`runtime.plant.Plant`) integrates, so `mascot.testing.check_casadi_twin` on a model tests the
+(`runtime.plant.ModelPlant`) integrates, so `mascot.testing.check_casadi_twin` on a model tests the
 code that runs on both sides. States and inputs are `(..., n_x)` and `(..., n_u)` arrays (any
 leading agent or time axes); SI units.
 """
@@ -32,6 +32,13 @@ class SingleIntegrator:
     def step_casadi(self, x, u):
         return x + self.ts * u
 
+    def position(self, x: np.ndarray) -> np.ndarray:
+        return x
+
+    def velocity(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """The velocity over the last sample is the input held over it."""
+        return u
+
     def rollout(self, x0: np.ndarray, inputs: np.ndarray) -> np.ndarray:
         """States x(1..K) (K, 3) from x0 under the inputs (K, 3): `step` applied K times, in
         closed form (x0 + Ts * cumulative sum), equal to the loop up to round-off."""
@@ -60,6 +67,12 @@ class DoubleIntegrator:
 
         p, v, ts = x[:3], x[3:], self.ts
         return ca.vertcat(p + v * ts + 0.5 * ts * ts * u, v + u * ts)
+
+    def position(self, x: np.ndarray) -> np.ndarray:
+        return x[..., :3]
+
+    def velocity(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        return x[..., 3:]
 
 
 @dataclass(frozen=True)
@@ -99,3 +112,9 @@ class VelocityLag:
             return ca.vertcat(v, (u - v) / self.tau)
 
         return self._rk4(x, u, f)
+
+    def position(self, x: np.ndarray) -> np.ndarray:
+        return x[..., :3]
+
+    def velocity(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        return x[..., 3:6]

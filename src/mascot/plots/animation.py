@@ -22,12 +22,11 @@ from matplotlib.patches import Patch
 from mascot.plots.swarm import (
     COVERED_COLOR,
     LEADER_COLOR,
+    TopView,
     _draw_area,
     _planar_limits,
     agent_colors,
 )
-from mascot.systems.grid.result import GridResult
-from mascot.systems.path_nmpc.result import SwarmResult
 
 __all__ = ["save_mission_gif"]
 
@@ -64,17 +63,8 @@ def _burn_footprints(
         mask[j0:j1, i0:i1] = True
 
 
-def _state_at(result: SwarmResult | GridResult, k: int) -> str:
-    """The swarm's state at sample k: 'recovery' or 'tracking' for ch. 4 (the last sample keeps
-    the state of the last step), 'rendezvous' or 'mission' for a grid formation."""
-    if isinstance(result, GridResult):
-        return "rendezvous" if k < result.mission_start else "mission"
-    step = min(k, len(result.recovery) - 1)
-    return "recovery" if step >= 0 and result.recovery[step] else "tracking"
-
-
 def _draw_static_view(
-    ax: Axes, result: SwarmResult, xlim: np.ndarray, ylim: np.ndarray, covered_so_far: bool
+    ax: Axes, result: TopView, xlim: np.ndarray, ylim: np.ndarray, covered_so_far: bool
 ) -> None:
     """Draw what every frame shares: limits (m), target area, reference path and legend."""
     ax.set(xlim=xlim, ylim=ylim, aspect="equal", xlabel="x [m]", ylabel="y [m]")
@@ -92,7 +82,7 @@ def _draw_static_view(
 
 
 def save_mission_gif(
-    result: SwarmResult | GridResult,
+    result: TopView,
     path: str | Path,
     *,
     fps: int = 10,
@@ -103,8 +93,8 @@ def save_mission_gif(
 
     Each frame shows the reference path, the target area, each agent's trail and square
     footprint (leader thicker, in blue), the area covered so far in gray (if `covered_so_far`),
-    and the time in s with the swarm state. Time is subsampled to at most `max_frames` frames,
-    played at `fps` frames per second.
+    and the time in s with the swarm's state (`result.phase`). Time is subsampled to at most
+    `max_frames` frames, played at `fps` frames per second.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -162,6 +152,7 @@ def save_mission_gif(
             squares.set_verts(_squares(pos[k, :, :2], half[k]))
             for i, trail in enumerate(trails):
                 trail.set_data(pos[: k + 1, i, 0], pos[: k + 1, i, 1])
-            title.set_text(f"t = {result.time[k]:.1f} s, state: {_state_at(result, k)}")
+            phase = result.phase(k)
+            title.set_text(f"t = {result.time[k]:.1f} s" + (f", state: {phase}" if phase else ""))
             writer.grab_frame()
     return path

@@ -10,17 +10,14 @@ gives no values for (8.15)); the PI gains and Ts are the thesis'. Built without 
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from mascot.controllers.current_loop import LoopReport, loop_analysis
-from mascot.models.converter import SLOW_FILTER
-from mascot.systems.microgrid.result import MicrogridResult
+from mascot.controllers.current_loop import LoopReport
 
-__all__ = ["plot_current_loop", "plot_run_current_loop"]
+__all__ = ["plot_current_loop"]
 
 _FAST_COLOR = "tab:blue"
 _SLOW_COLOR = "tab:red"
@@ -223,17 +220,3 @@ def plot_current_loop(fast_report: LoopReport, slow_report: LoopReport) -> Figur
         fontsize=10,
     )
     return fig
-
-
-def plot_run_current_loop(result: MicrogridResult) -> Figure:
-    """`plot_current_loop` of the loop a converter-plant run used (its converter and PI, from
-    `MicrogridResult.current_loop`) beside the slow filter with the same plant gain K and PI.
-
-    Raises ValueError if the result records no current loop (ideal converters).
-    """
-    loop = result.current_loop()
-    if loop is None:
-        raise ValueError("the result records no current loop (ideal converters)")
-    params, gains = loop
-    slow = replace(SLOW_FILTER, gain_a=params.gain_a)
-    return plot_current_loop(loop_analysis(params, gains), loop_analysis(slow, gains))

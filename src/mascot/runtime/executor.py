@@ -2,36 +2,41 @@
 
 A control step k runs four phases:
 
-1. measure: the sensors read every agent's measurement from the true states;
-2. exchange: every undecided agent is given the messages that reached it (what was posted
-   in the previous round), then stepped (`Agent.step`) in index order; what it posts goes to
-   the transport;
-3. decide: an agent that returns a command is done for this step; one that returns none is
-   stepped again in the next exchange round, until every agent has decided (`rounds` in the
-   trace says how many rounds each step took);
+1. measure: the sensors read every agent's measurement from the plant's true states;
+2. exchange: the step has as many rounds as its longest schedule (`Agent.schedule(k)`); in
+   round r every agent with an r-th round is given the messages that reached it (what was
+   posted before, as the transport delivers it; the transport is told the round,
+   `Transport.tick(k, r)`), then stepped (`Agent.step`) in index order with the
+   `StepContext(k, t, r)`; what it posts goes to the transport;
+3. decide: an agent returns its command in its last round (and None before);
 4. actuate: the plant applies all commands at once.
 
-Nothing here depends on the wall clock or on dict/set order, so a run is deterministic for
-its seed: each agent is reset with its own child of `SeedSequence(seed)`.
+The executor checks that every agent keeps to its schedule: a message type it did not declare
+for the round, a command before its last round or none in it, is a `ProtocolError` (a bug of
+the agent, not a fault of the network: lost messages are the transport's business and never an
+error). Nothing here depends on the wall clock or on dict/set order, so a run is deterministic
+for its seed: each agent is reset with its own child of `SeedSequence(seed)`, the transport
+with the seed itself.
 """
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 import numpy as np
 
-from mascot.runtime.agent import Agent
+from mascot.runtime.agent import Agent, StepContext
 from mascot.runtime.messages import Message
 from mascot.runtime.plant import Plant, Sensors
 from mascot.runtime.transport import IdealTransport, Transport
 from mascot.seeds import child_seeds
 
-__all__ = ["Call", "ExecutorTrace", "LockstepExecutor"]
+__all__ = ["Call", "ExecutorTrace", "LockstepExecutor", "ProtocolError"]
 
-# Rounds after which a step that still has undecided agents is a protocol error.
+# Rounds a step may declare (a schedule longer than this is a protocol error).
 MAX_ROUNDS = 16
 
 ProgressCallback = Callable[[float, float], None]
@@ -39,10 +44,14 @@ ProgressCallback = Callable[[float, float], None]
 StopRule = Callable[[int, np.ndarray, list[dict[str, Any]]], bool]
 
 
+class ProtocolError(RuntimeError):
+    """An agent did not keep to the schedule it declared."""
+
+
 class Call(NamedTuple):
     """One recorded `Agent.step` call: its inputs and what it returned."""
 
-    t: float
+    ctx: StepContext
     measurement: Any
     inbox: list[Message]
     command: np.ndarray | None
@@ -55,8 +64,10 @@ class ExecutorTrace:
 
     states (T+1, N, n_x); commands (T, N, n_u); info: each key every agent reports, (T, N, ...);
     agent_info: per agent, every key it reports, (T, ...); rounds (T,) exchange rounds per
-    step; messages_sent, bytes_sent (N,) over the run; stopped: the stop rule ended the run
-    (rather than max_steps); calls: agent index -> its recorded calls (for those asked for).
+    step; messages_sent, bytes_sent (N,) over the run; messages_lost (N,) copies lost on the
+    way to each agent; stopped: the stop rule ended the run (rather than max_steps);
+    wall_time_s: wall-clock time of the run; calls: agent index -> its recorded calls (for
+    those asked for).
     """
 
     states: np.ndarray
@@ -66,7 +77,9 @@ class ExecutorTrace:
     rounds: np.ndarray
     messages_sent: np.ndarray
     bytes_sent: np.ndarray
+    messages_lost: np.ndarray
     stopped: bool = False
+    wall_time_s: float = 0.0
     calls: dict[int, list[Call]] = field(default_factory=dict)
 
 
@@ -105,66 +118,80 @@ class LockstepExecutor:
 
         `progress(t, horizon)` is called every simulated second (horizon: max_steps * ts).
         """
-        n, ts = len(self.agents), self.ts
-        for agent, s in zip(self.agents, child_seeds(seed, n), strict=True):
+        start = time.perf_counter()
+        agents, n, ts, plant = self.agents, len(self.agents), self.ts, self.plant
+        for agent, s in zip(agents, child_seeds(seed, n), strict=True):
             agent.reset(s)
-        self.plant.reset()
+        plant.reset()
         transport = self.transport
         transport.reset(n, seed)
         recorded = {i: [] for i in record_calls}
-        states, commands, infos, rounds = [self.plant.state.copy()], [], [], []
+        states, commands, infos, rounds = [plant.state.copy()], [], [], []
         report_every = max(1, int(round(1.0 / ts)))
         horizon = max_steps * ts if horizon is None else horizon
         stopped = False
         for k in range(max_steps):
             t = k * ts
-            measurements = self.sense(k, t, self.plant.state)
-            transport.tick(k)
+            measurements = self.sense(k, t, plant)
+            schedules = [agent.schedule(k) for agent in agents]
+            n_rounds = max(len(s) for s in schedules)
+            if n_rounds > MAX_ROUNDS:
+                raise ProtocolError(
+                    f"step {k}: a schedule of {n_rounds} rounds (at most {MAX_ROUNDS})"
+                )
             command: list[np.ndarray | None] = [None] * n
             info: list[dict[str, Any]] = [{}] * n
-            waiting = list(range(n))
-            r = 0
-            while waiting:
-                if r == MAX_ROUNDS:
-                    raise RuntimeError(
-                        f"step {k}: agents {waiting} still undecided after {r} exchange rounds"
-                    )
-                still = []
-                # Inboxes first: what is posted in this round arrives in the next one.
-                inboxes = [transport.deliver(i) for i in waiting]
-                for i, inbox in zip(waiting, inboxes, strict=True):
-                    out = self.agents[i].step(t, measurements[i], inbox)
+            for r in range(n_rounds):
+                transport.tick(k, r)
+                active = [i for i in range(n) if r < len(schedules[i])]
+                # Inboxes first: what is posted in this round arrives in a later one.
+                inboxes = [transport.deliver(i) for i in active]
+                ctx = StepContext(k, t, r)
+                for i, inbox in zip(active, inboxes, strict=True):
+                    out = agents[i].step(ctx, measurements[i], inbox)
+                    allowed = schedules[i][r]
                     for post in out.outbox:
+                        if type(post.message) not in allowed:
+                            raise ProtocolError(
+                                f"step {k}, round {r}: agent {i} posted a "
+                                f"{type(post.message).__name__}, which its schedule does not "
+                                "declare for the round"
+                            )
                         transport.send(post.message, post.to)
+                    last = r == len(schedules[i]) - 1
+                    if (out.command is None) == last:
+                        raise ProtocolError(
+                            f"step {k}, round {r}: agent {i} "
+                            + ("returned no command in its last round" if last else
+                               "returned a command before its last round")
+                        )  # fmt: skip
                     if i in recorded:
                         sent = [p.message for p in out.outbox]
-                        recorded[i].append(Call(t, measurements[i], inbox, out.command, sent))
-                    if out.command is None:
-                        still.append(i)
-                    else:
+                        recorded[i].append(Call(ctx, measurements[i], inbox, out.command, sent))
+                    if last:
                         command[i], info[i] = out.command, out.info
-                waiting = still
-                r += 1
             u = np.array(command, dtype=float)
-            states.append(self.plant.actuate(u).copy())
+            states.append(plant.actuate(u).copy())
             commands.append(u)
             infos.append(info)
-            rounds.append(r)
+            rounds.append(n_rounds)
             if progress is not None and (k + 1) % report_every == 0:
                 progress(min((k + 1) * ts, horizon), horizon)
-            if stop is not None and stop(k, self.plant.state, info):
+            if stop is not None and stop(k, plant.state, info):
                 stopped = True
                 break
         common, own = _stack(infos, n)
         return ExecutorTrace(
             states=np.array(states),
-            commands=np.array(commands).reshape(len(commands), n, self.plant.model.n_u),
+            commands=np.array(commands).reshape(len(commands), n, plant.n_u),
             info=common,
             agent_info=own,
             rounds=np.array(rounds, dtype=int),
             messages_sent=transport.messages_sent,
             bytes_sent=transport.bytes_sent,
+            messages_lost=transport.messages_lost,
             stopped=stopped,
+            wall_time_s=time.perf_counter() - start,
             calls=recorded,
         )
 

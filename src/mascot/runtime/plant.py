@@ -1,8 +1,12 @@
-"""The world the agents act on: every agent's true state under one dynamics model.
+"""The world the agents act on: a `Plant` holds every agent's true state and applies their
+commands one control step at a time.
 
-The model is the same object the agents' controllers predict with (`models.dynamics`), so a
-test of its NumPy step against its CasADi twin covers both the plant and the prediction.
-What an agent may know of the true state goes through `sense`, the system's sensors.
+`ModelPlant` is the controller's own model: the same object the agents' controllers predict
+with (`models.dynamics`), so a test of its NumPy step against its CasADi twin covers both the
+plant and the prediction. Another plant (a rigid-body quadrotor, a third-party simulator)
+implements the same calls; the executor and the agents do not change. What an agent may know
+of the true state goes through the system's sensors, which read the plant's `positions` and
+`velocities`.
 """
 
 from __future__ import annotations
@@ -12,7 +16,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-__all__ = ["Dynamics", "Plant", "Sensors"]
+__all__ = ["Dynamics", "ModelPlant", "Plant", "Sensors"]
 
 
 class Dynamics(Protocol):
@@ -27,16 +31,48 @@ class Dynamics(Protocol):
     def step_casadi(self, x: Any, u: Any) -> Any:
         """The CasADi twin of `step` (same equation, symbolic)."""
 
+    def position(self, x: np.ndarray) -> np.ndarray:
+        """(..., 3) m, the position part of states (..., n_x)."""
 
-# sense(k, t, states) -> one measurement per agent, read from the true states (N, n_x).
-Sensors = Callable[[int, float, np.ndarray], list[Any]]
+    def velocity(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """(..., 3) m/s, the velocity of states (..., n_x) reached under the inputs u."""
 
 
-class Plant:
-    """The true states (N, n_x) of all agents, advanced by `model` one control step at a time."""
+class Plant(Protocol):
+    """The true states of all N agents of a run.
+
+    state : (N, n_x) in the coordinates of the agents' model (what a trace records)
+    positions, velocities : (N, 3) m, m/s (what the sensors read)
+    n_u : the inputs per agent `actuate` takes
+    """
+
+    state: np.ndarray
+    n_u: int
+
+    def reset(self) -> None:
+        """Back to the initial states."""
+
+    def actuate(self, commands: np.ndarray) -> np.ndarray:
+        """Apply the inputs (N, n_u) over one control step; return the new `state`."""
+
+    @property
+    def positions(self) -> np.ndarray: ...
+
+    @property
+    def velocities(self) -> np.ndarray: ...
+
+
+# sense(k, t, plant) -> one measurement per agent, read from the plant's true states.
+Sensors = Callable[[int, float, Plant], list[Any]]
+
+
+class ModelPlant:
+    """The true states (N, n_x) of all agents, advanced by `model` one control step at a time
+    (the controller's own model: the prediction and the plant are one object)."""
 
     def __init__(self, model: Dynamics, x0: np.ndarray) -> None:
         self.model = model
+        self.n_u = model.n_u
         self.x0 = np.array(x0, dtype=float)
         if self.x0.ndim != 2 or self.x0.shape[1] != model.n_x:
             raise ValueError(f"initial states must be (N, {model.n_x}), not {self.x0.shape}")
@@ -44,8 +80,17 @@ class Plant:
 
     def reset(self) -> None:
         self.state = self.x0.copy()
+        self._u = np.zeros((len(self.x0), self.model.n_u))  # every agent starts at rest
 
     def actuate(self, commands: np.ndarray) -> np.ndarray:
-        """Apply the inputs (N, n_u) over one control step; return the new states."""
+        self._u = commands
         self.state = self.model.step(self.state, commands)
         return self.state
+
+    @property
+    def positions(self) -> np.ndarray:
+        return self.model.position(self.state)
+
+    @property
+    def velocities(self) -> np.ndarray:
+        return self.model.velocity(self.state, self._u)

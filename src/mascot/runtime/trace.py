@@ -1,4 +1,5 @@
-"""The trace containers every result builds on, and their on-disk form (`trace.npz`).
+"""The on-disk form of every result container: a frozen dataclass of arrays and scalars as
+`trace.npz` (no pickles).
 
 Axis convention: `(time, agent, dim)`. Sample `k` is time `k * ts_s`; arrays of states have
 `T + 1` samples (initial state included), arrays of inputs and per-step solver data have `T`.
@@ -7,16 +8,14 @@ Agent 0 is the leader.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
-from dataclasses import MISSING, asdict, dataclass, field, fields
+from dataclasses import MISSING, asdict, fields
 from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
-import shapely
 
-__all__ = ["NpzTrace", "SwarmTrace"]
+__all__ = ["LegacyFields", "NpzTrace"]
 
 _SCALARS = {"float": float, "bool": bool, "int": int, "str": str}
 # field -> (the older field it replaced, the conversion of that field's array)
@@ -50,75 +49,3 @@ class NpzTrace:
                 elif f.default is MISSING and f.default_factory is MISSING:
                     raise ValueError(f"{path}: the trace has no {f.name!r}")
         return cls(**values)
-
-
-def _corners(bounds: np.ndarray) -> np.ndarray:
-    """(4, 2) m, the corners of the rectangle (xmin, ymin, xmax, ymax), counter-clockwise."""
-    xmin, ymin, xmax, ymax = bounds
-    return np.array([[xmin, ymin], [xmax, ymin], [xmax, ymax], [xmin, ymax]], dtype=float)
-
-
-@dataclass(frozen=True)
-class SwarmTrace(NpzTrace):
-    """What every swarm result has, SI units, axis convention `(time, agent, dim)`.
-
-    Attributes
-    ----------
-    time : (T+1,) s
-    positions : (T+1, N, 3) m, columns x, y, z
-    inputs : (T, N, 3) the commands applied over [t_k, t_k+1) (velocities m/s for (4.1),
-        accelerations m/s^2 for (7.1))
-    bandwidth : (T+1, N) kbit/s measured by each agent at its position
-    path_ref : (T+1, 2) m, the leader's reference point on the path
-    path_xy : (M, 2) m, the predefined path sampled densely (for plots)
-    area_vertices : (V, 2) m, the target area's polygon, counter-clockwise (not closed); a
-        trace written before it has `area_bounds` instead, read as the rectangle's corners
-    bandwidth_grid : (ny, nx) kbit/s, bandwidth at the grid nodes (for plots)
-    bandwidth_cell_m : node spacing of `bandwidth_grid`, m, the nodes starting at the area's
-        (xmin, ymin) (the last ones may lie beyond xmax, ymax); nan in a trace written before
-        it existed
-    messages_sent, bytes_sent : (N,) int, what each agent sent over the run
-    exchange_rounds : (T,) int, exchange rounds the executor ran in each step
-    ts_s : control period, s
-    aperture_deg : camera aperture phi, deg
-    r_safe_m : safety radius R_safe, m (agents must stay 2 R_safe apart)
-    mission_complete : the leader reached the end of the path before the time limit
-    """
-
-    time: np.ndarray
-    positions: np.ndarray
-    inputs: np.ndarray
-    bandwidth: np.ndarray
-    path_ref: np.ndarray
-    path_xy: np.ndarray
-    area_vertices: np.ndarray
-    bandwidth_grid: np.ndarray
-    messages_sent: np.ndarray
-    bytes_sent: np.ndarray
-    exchange_rounds: np.ndarray
-    ts_s: float
-    aperture_deg: float
-    r_safe_m: float
-    mission_complete: bool
-    bandwidth_cell_m: float = field(default=math.nan, kw_only=True)
-
-    LEGACY_FIELDS: ClassVar[LegacyFields] = {"area_vertices": ("area_bounds", _corners)}
-
-    @property
-    def area_polygon(self) -> shapely.Polygon:
-        """The target area, m."""
-        return shapely.Polygon(self.area_vertices)
-
-    @property
-    def area_bounds(self) -> np.ndarray:
-        """(4,) m, (xmin, ymin, xmax, ymax) of the target area."""
-        return np.array(self.area_polygon.bounds)
-
-    @property
-    def n_agents(self) -> int:
-        return self.positions.shape[1]
-
-    @property
-    def half_sides(self) -> np.ndarray:
-        """(T+1, N) m, half side of each square footprint, Eqs. (4.8)/(7.2): z tan(phi/2)."""
-        return self.positions[:, :, 2] * np.tan(np.deg2rad(self.aperture_deg) / 2.0)

@@ -1,10 +1,10 @@
 """How messages get from one agent to others: the `Transport` interface, the ideal transport
 and a lossy, delayed one.
 
-The executor tells the transport each control step (`tick`), hands every message an agent
-posts to `send` and asks `deliver` for an agent's inbox each time it steps that agent. Loss,
-delay and a real middleware (Zenoh) are implementations of the same calls; the executor never
-special-cases them.
+The executor tells the transport where it is (`tick(k, r)`: control step k, exchange round r),
+hands every message an agent posts to `send` and asks `deliver` for an agent's inbox each time
+it steps that agent. Loss, delay and a real middleware (Zenoh) are implementations of the same
+calls; the executor never special-cases them.
 
 Traffic is counted where it is sent: one message and `nbytes` bytes per `send`, whatever the
 number of recipients (a broadcast on a shared radio channel costs its size once).
@@ -28,8 +28,8 @@ class Transport(Protocol):
     def reset(self, n_agents: int, seed: int | None = None) -> None:
         """Forget every pending message and zero the counters."""
 
-    def tick(self, k: int) -> None:
-        """Control step k begins (what a delay in steps counts from)."""
+    def tick(self, k: int, r: int) -> None:
+        """Exchange round r of control step k begins (what a delay in steps counts from)."""
 
     def send(self, message: Message, to: Sequence[int] | None) -> None:
         """Post `message` from `message.sender` to `to` (None: every other agent)."""
@@ -45,6 +45,10 @@ class Transport(Protocol):
     def bytes_sent(self) -> np.ndarray:
         """(N,) int, bytes each agent has sent."""
 
+    @property
+    def messages_lost(self) -> np.ndarray:
+        """(N,) int, copies lost on the way to each agent."""
+
 
 class _Counted:
     """The traffic counters every transport keeps: what each sender has sent."""
@@ -53,6 +57,7 @@ class _Counted:
         self._n = n_agents
         self._messages = np.zeros(n_agents, dtype=np.int64)
         self._bytes = np.zeros(n_agents, dtype=np.int64)
+        self._lost = np.zeros(n_agents, dtype=np.int64)
 
     def _count(self, message: Message) -> None:
         self._messages[message.sender] += 1
@@ -66,6 +71,10 @@ class _Counted:
     def bytes_sent(self) -> np.ndarray:
         return self._bytes.copy()
 
+    @property
+    def messages_lost(self) -> np.ndarray:
+        return self._lost.copy()
+
 
 class IdealTransport(_Counted):
     """Every message reaches every recipient, unchanged, before the recipient's next step call
@@ -78,7 +87,7 @@ class IdealTransport(_Counted):
         self._reset_counts(n_agents)
         self._inboxes: list[list[Message]] = [[] for _ in range(n_agents)]
 
-    def tick(self, k: int) -> None:
+    def tick(self, k: int, r: int) -> None:
         pass
 
     def send(self, message: Message, to: Sequence[int] | None) -> None:
@@ -97,13 +106,19 @@ class IdealTransport(_Counted):
         return inbox
 
 
+# Rounds are numbered within a step on this scale: position k * _ROUND_SCALE + r (the executor
+# runs at most 16 rounds a step).
+_ROUND_SCALE = 64
+
+
 class LossyTransport(_Counted):
     """Each copy of a message (one per recipient) is lost with probability `loss`, drawn
     independently from the run's seed; one that gets through arrives `delay_steps` control
-    steps after it was sent (0: in the next exchange round, as with the ideal transport), plus
-    a uniform 0..`jitter_steps` more drawn per copy (so copies can overtake each other); due
-    copies arrive in the order they were sent. The sender pays for every message it sends,
-    lost or not; `delivered` and `lost` count the copies."""
+    steps later than it would on the ideal transport, plus a uniform 0..`jitter_steps` more
+    drawn per copy (so copies can overtake each other): a copy sent in round r of step k is
+    due in round r + 1 of step k + delay (+ jitter), or at the first round after it that the
+    recipient is stepped in. Due copies arrive in the order they were sent. The sender pays for
+    every message it sends, lost or not; `delivered` and `messages_lost` count the copies."""
 
     def __init__(self, *, loss: float = 0.0, delay_steps: int = 0, jitter_steps: int = 0) -> None:
         if not 0.0 <= loss <= 1.0:
@@ -120,13 +135,12 @@ class LossyTransport(_Counted):
     def reset(self, n_agents: int, seed: int | None = None) -> None:
         self._reset_counts(n_agents)
         self._rng = np.random.default_rng(seed)
-        self._k = 0
+        self._now = 0
         self._pending: list[list[tuple[int, Message]]] = [[] for _ in range(n_agents)]
         self.delivered = np.zeros(n_agents, dtype=np.int64)  # copies received, per recipient
-        self.lost = np.zeros(n_agents, dtype=np.int64)  # copies lost, per recipient
 
-    def tick(self, k: int) -> None:
-        self._k = k
+    def tick(self, k: int, r: int) -> None:
+        self._now = k * _ROUND_SCALE + r
 
     def send(self, message: Message, to: Sequence[int] | None) -> None:
         self._count(message)
@@ -139,16 +153,19 @@ class LossyTransport(_Counted):
             if self.jitter_steps
             else np.zeros(len(targets), dtype=int)
         )
+        # Due in the next round (as on the ideal channel), `delay + jitter` steps later.
+        next_round = self._now + 1
         for j, ok, more in zip(targets, kept, extra, strict=True):
             if ok:
-                self._pending[j].append((self._k + self.delay_steps + int(more), message))
+                due = next_round + (self.delay_steps + int(more)) * _ROUND_SCALE
+                self._pending[j].append((due, message))
             else:
-                self.lost[j] += 1
+                self._lost[j] += 1
 
     def deliver(self, agent: int) -> list[Message]:
-        pending = self._pending[agent]
-        due = [m for when, m in pending if when <= self._k]
+        pending, now = self._pending[agent], self._now
+        due = [m for when, m in pending if when <= now]
         if due:
-            self._pending[agent] = [(when, m) for when, m in pending if when > self._k]
+            self._pending[agent] = [(when, m) for when, m in pending if when > now]
             self.delivered[agent] += len(due)
         return due

@@ -1,6 +1,8 @@
-"""Read a scenario file, apply `--set a.b=value` overrides, validate, write it back resolved.
+"""Read a scenario file, apply `--set a.b=value` overrides, validate it against a model,
+write it back resolved.
 
-Every failure is a `ConfigError` with one line that names the key and what is allowed.
+Every failure is a `ConfigError` with one line that names the key and what is allowed. Which
+model a file's `kind` selects is `mascot.run.scenarios` (it knows every system).
 """
 
 from __future__ import annotations
@@ -15,13 +17,11 @@ import tomli_w
 from pydantic import BaseModel, ValidationError
 
 from mascot.errors import ConfigError
-from mascot.scenarios.registry import scenario_model
 
 __all__ = [
     "apply_overrides",
     "format_errors",
-    "load_scenario",
-    "parse_scenario",
+    "load_as",
     "read_toml",
     "scenario_to_toml",
     "validate",
@@ -117,14 +117,6 @@ def validate(model: type[BaseModel], data: dict[str, Any], *, base_dir: Path | N
         raise ConfigError(format_errors(err, data)) from None
 
 
-def parse_scenario(data: dict[str, Any], *, base_dir: Path | None = None) -> BaseModel:
-    """Validate a scenario dictionary into the model its `kind`/`strategy` select.
-
-    `base_dir` is the folder relative data-file paths in the scenario are resolved against.
-    """
-    return validate(scenario_model(data), data, base_dir=base_dir)
-
-
 def read_toml(path: Path, what: str = "scenario file") -> dict[str, Any]:
     """The table of a TOML file; ConfigError if it cannot be read as UTF-8 TOML."""
     name = str(path)
@@ -146,11 +138,11 @@ def read_toml(path: Path, what: str = "scenario file") -> dict[str, Any]:
         raise ConfigError(f"{what} {name!r}: invalid TOML ({err})") from None
 
 
-def load_scenario(path: str | Path, overrides: list[str] | None = None) -> BaseModel:
-    """Read, override and validate a TOML scenario file."""
+def load_as(model: type[BaseModel], path: str | Path, overrides: list[str] | None = None):
+    """Read, override and validate a TOML file as `model` (a system reading its own files)."""
     path = Path(path)
-    data = read_toml(path)
-    return parse_scenario(apply_overrides(data, overrides or []), base_dir=path.parent)
+    data = apply_overrides(read_toml(path), overrides or [])
+    return validate(model, data, base_dir=path.parent)
 
 
 def scenario_to_toml(scenario: BaseModel) -> str:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mascot.systems import ProgressCallback, Runner, System
+from mascot.specs.system import ProgressCallback, Runner, System
 from mascot.systems.et_dmpc.result import EtDmpcResult
 from mascot.systems.et_dmpc.schema import EtDmpcScenario
 
@@ -41,7 +41,7 @@ SYSTEM = System(
     name="et_dmpc",
     chapter="6",
     schema=EtDmpcScenario,
-    runner=Runner(_check, _simulate, _plot, _horizon, read=EtDmpcResult.read),
+    runner=Runner(_check, _simulate, _plot, _horizon, result=EtDmpcResult),
     studies={
         "ch6": (
             "mascot.systems.et_dmpc.study:CH6",

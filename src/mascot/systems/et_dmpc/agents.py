@@ -23,7 +23,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Literal, NamedTuple, Protocol
+from typing import Any, Literal, Protocol
 
 import numpy as np
 
@@ -36,21 +36,19 @@ from mascot.communication.triggers import (
 )
 from mascot.controllers.formation_dmpc import FAR_M, StageParams
 from mascot.controllers.ocp import OcpSolution
-from mascot.environment.bandwidth import reference_altitude
 from mascot.planners.trajectories import Trajectory
-from mascot.runtime.agent import Post, StepOutput
+from mascot.runtime.agent import Post, Schedule, StepContext, StepOutput
 from mascot.runtime.messages import Message
 from mascot.runtime.records import TrajectoryMsg
+from mascot.swarm.altitude import AltitudeMap
+from mascot.swarm.sensing import Measurement
 
-__all__ = ["DmpcAgent", "Measurement", "TriggerConfig"]
+__all__ = ["DmpcAgent", "TriggerConfig"]
 
-
-class Measurement(NamedTuple):
-    """What a drone measures each step: its state (6,) (position m, velocity m/s) and the
-    bandwidth at its position (Sec. 6.4)."""
-
-    state: np.ndarray
-    bandwidth: float
+_PLAN = frozenset({TrajectoryMsg})
+# The first step has the announcement round before the decision; every other one round.
+_FIRST_STEP: Schedule = (_PLAN, _PLAN)
+_STEP: Schedule = (_PLAN,)
 
 
 @dataclass(frozen=True)
@@ -80,22 +78,6 @@ class OcpBackend(Protocol):
     def reset(self) -> None: ...
 
     def solve(self, x0: np.ndarray, stage_params: np.ndarray) -> OcpSolution: ...
-
-
-@dataclass(frozen=True)
-class AltitudeMap:
-    """H(b) of Eq. (4.19): bandwidth range -> altitude range."""
-
-    b_min: float
-    b_max: float
-    z_min: float
-    z_max: float
-
-    def __call__(self, b: float) -> float:
-        return float(
-            reference_altitude(b, b_min=self.b_min, b_max=self.b_max, z_min=self.z_min,
-                               z_max=self.z_max)
-        )  # fmt: skip
 
 
 class DmpcAgent:
@@ -141,13 +123,17 @@ class DmpcAgent:
         self.v_max = v_max
         self._others = [j for j in range(n_agents) if j != index]
         self._far = np.full((horizon + 1, 3), FAR_M)
+        v = np.full(3, v_max)
+        self.bounds = (-v, v)  # the command bound (6.7d)
         self.reset(0)
 
     def reset(self, seed: int) -> None:
         self.knowledge = SharedKnowledge(ts=self.ts if self.trigger.extrapolate else None)
         self.solver.reset()
         self._u_prev = np.zeros(3)
-        self._greeted = False
+
+    def schedule(self, k: int) -> Schedule:
+        return _FIRST_STEP if k == 0 else _STEP
 
     # --------------------------------------------------------------- what it assumes
     def _assumed_positions(self, j: int, k: int) -> np.ndarray | None:
@@ -189,18 +175,17 @@ class DmpcAgent:
         horizon, as a plan), and decide in a second round with the others' announcements.
         Without it every agent's first solve would see no neighbour at all, and drones that
         start near d_safe could close in before the first plans arrive."""
-        self._greeted = True
         hover = np.tile(state[:6], (self.horizon, 1))
         self.knowledge.store(self.index, k, hover)
         return StepOutput(None, [Post(TrajectoryMsg(self.index, k, hover))], {})
 
-    def step(self, t: float, measurement: Measurement, inbox: list[Message]) -> StepOutput:
-        k = int(round(t / self.ts))
+    def step(self, ctx: StepContext, measurement: Measurement, inbox: list[Message]) -> StepOutput:
+        k, t = ctx.k, ctx.t
         for msg in inbox:
             if isinstance(msg, TrajectoryMsg):
                 self.knowledge.store(msg.sender, msg.stamp, msg.states)
-        state = np.asarray(measurement.state, dtype=float)
-        if not self._greeted:
+        state = np.concatenate([measurement.position, measurement.velocity])
+        if k == 0 and ctx.round == 0:
             return self._hello(k, state)
         here = state[:3]
         planned, others = self._neighbours(k, here)

@@ -1,5 +1,12 @@
 """Wiring of a ch. 6 scenario: the leader's reference, the formation, the initial states, one
-NMPC agent per drone, the transport; every check that needs more than the schema."""
+NMPC agent per drone on the velocity-lag model (6.1)-(6.4) (the same object for every
+controller's prediction and the plant), the hotspot field (6.6) as the sensors, the channel;
+every check that needs more than the schema; and the result of a run's trace.
+
+The run lasts the leader's reference plus a settling time; the trace records every agent's
+broadcasts, deviations and solve times, and the formation targets p_1 + delta_i (6.5) from the
+true leader position for the RMSE of Sec. 6.6.4.
+"""
 
 from __future__ import annotations
 
@@ -10,19 +17,26 @@ import numpy as np
 from mascot.controllers.formation_dmpc import DmpcSettings, dmpc_ocp
 from mascot.environment.bandwidth import HotspotField
 from mascot.errors import ConfigError
+from mascot.models.dynamics import VelocityLag
 from mascot.planners.trajectories import FigureEight, PathAtSpeed, Trajectory, lawnmower_path
-from mascot.runtime.transport import IdealTransport, LossyTransport, Transport
+from mascot.runtime.executor import ExecutorTrace
 from mascot.scenarios.schema import check_run_length
-from mascot.systems.et_dmpc.agents import AltitudeMap, DmpcAgent, TriggerConfig
-from mascot.systems.et_dmpc.mission import EtDmpcMission
+from mascot.swarm.altitude import AltitudeMap
+from mascot.swarm.mission import Mission
+from mascot.swarm.sensing import BandwidthSensors
+from mascot.swarm.world import build_plant, build_transport
+from mascot.systems.et_dmpc.agents import DmpcAgent, TriggerConfig
+from mascot.systems.et_dmpc.result import EtDmpcResult
 from mascot.systems.et_dmpc.schema import EtDmpcScenario, FigureEightPath
 
 __all__ = [
     "Formation",
     "build_mission",
     "check_scenario",
+    "et_dmpc_result",
     "initial_states",
     "leader_reference",
+    "model",
 ]
 
 # Draws of one agent's initial jitter before giving up on a start d_safe from the others.
@@ -157,12 +171,16 @@ def d_min(sc: EtDmpcScenario) -> float:
     return sc.nmpc.d_safe_m + sc.nmpc.alpha * eps * sc.nmpc.scale_l_m
 
 
-def settings(sc: EtDmpcScenario, slots: int) -> DmpcSettings:
+def model(sc: EtDmpcScenario) -> VelocityLag:
+    """The velocity-lag model (6.1)-(6.4) of the scenario: every controller's and the plant's."""
+    return VelocityLag(ts=sc.simulation.ts_s, tau=sc.nmpc.tau_s)
+
+
+def settings(sc: EtDmpcScenario, slots: int, lag: VelocityLag) -> DmpcSettings:
     nm, w = sc.nmpc, sc.nmpc.weights
     return DmpcSettings(
         horizon=nm.horizon,
-        ts=sc.simulation.ts_s,
-        tau=nm.tau_s,
+        model=lag,
         v_max=nm.v_max_mps,
         z_min=nm.z_min_m,
         z_max=nm.z_max_m,
@@ -184,9 +202,9 @@ def settings(sc: EtDmpcScenario, slots: int) -> DmpcSettings:
     )
 
 
-def make_solver(sc: EtDmpcScenario, slots: int):
+def make_solver(sc: EtDmpcScenario, slots: int, lag: VelocityLag):
     """One agent's NMPC on the scenario's backend."""
-    ocp = dmpc_ocp(settings(sc, slots))
+    ocp = dmpc_ocp(settings(sc, slots, lag))
     if sc.nmpc.backend == "acados":
         from mascot.controllers.acados_backend import AcadosOcpBackend
 
@@ -196,20 +214,12 @@ def make_solver(sc: EtDmpcScenario, slots: int):
     return OcpSolver(ocp, sc.nmpc.backend, qp=sc.nmpc.qp_solver)
 
 
-def make_transport(sc: EtDmpcScenario) -> Transport:
-    """Ideal, or lossy/delayed. A plan sent at step k is used from step k + 1 (+ the delay):
-    the one-round agents read at step k + 1 what was sent at k, hence the 1 + delay."""
-    c = sc.comm
-    if c.loss == 0 and c.delay_steps == 0 and c.jitter_steps == 0:
-        return IdealTransport()
-    return LossyTransport(loss=c.loss, delay_steps=1 + c.delay_steps, jitter_steps=c.jitter_steps)
-
-
-def build_mission(sc: EtDmpcScenario) -> EtDmpcMission:
+def build_mission(sc: EtDmpcScenario) -> Mission:
     n = sc.swarm.n_agents
     slots = n - 1 if sc.comm.radius_m is None else min(n - 1, PRUNED_SLOTS)
     form = formation(sc)
     reference = leader_reference(sc)
+    lag = model(sc)
     b = sc.bandwidth
     altitude_map = AltitudeMap(b.b_min, b.b_max, b.z_min_m, b.z_max_m)
     c = sc.comm
@@ -226,7 +236,7 @@ def build_mission(sc: EtDmpcScenario) -> EtDmpcMission:
         DmpcAgent(
             index=i,
             n_agents=n,
-            solver=make_solver(sc, slots),
+            solver=make_solver(sc, slots, lag),
             slots=slots,
             ts=sc.simulation.ts_s,
             horizon=sc.nmpc.horizon,
@@ -247,20 +257,69 @@ def build_mission(sc: EtDmpcScenario) -> EtDmpcMission:
         peaks=np.array([h.peak for h in hs]),
         sigmas=np.array([h.sigma_m for h in hs]),
     )
-    return EtDmpcMission(
+
+    def result(trace: ExecutorTrace) -> EtDmpcResult:
+        return et_dmpc_result(trace, sc, reference=reference, formation=form, field=field)
+
+    return Mission(
+        plant=build_plant(sc.plant, lag, initial_states(sc)),
         agents=agents,
-        ts=sc.simulation.ts_s,
-        tau=sc.nmpc.tau_s,
-        field=field,
-        x0=initial_states(sc),
+        sensors=BandwidthSensors(field),
+        transport=build_transport(sc.comm),
+        stop=None,
+        result=result,
         steps=mission_steps(sc),
-        reference=reference,
-        formation=form,
-        transport=make_transport(sc),
-        d_safe=sc.nmpc.d_safe_m,
-        d_min=d_min(sc),
+        ts=sc.simulation.ts_s,
+        seed=sc.seed,  # the transport's loss and jitter draws (the start is drawn above)
+    )
+
+
+def et_dmpc_result(
+    trace: ExecutorTrace,
+    sc: EtDmpcScenario,
+    *,
+    reference: Trajectory,
+    formation: Formation,
+    field: HotspotField,
+) -> EtDmpcResult:
+    """The result of a ch. 6 trace (states (p, v)), with the formation targets p_1 + delta_i
+    (6.5) from the true leader position."""
+    ts, states = sc.simulation.ts_s, trace.states
+    positions = states[..., :3]
+    n, t_count = positions.shape[1], len(positions)
+    t = ts * np.arange(t_count)
+    ref = reference.positions(t)
+    desired = np.empty_like(positions)
+    desired[:, 0] = ref
+    z_leader = positions[:, 0, 2]
+    for i in range(1, n):
+        desired[:, i] = positions[:, 0] + formation.offset(i, z_leader)
+    info = trace.info
+    return EtDmpcResult(
+        time=t,
+        positions=positions,
+        velocities=states[..., 3:],
+        inputs=trace.commands,
+        reference=ref,
+        desired=desired,
+        bandwidth=field(positions[:-1, :, 0], positions[:-1, :, 1]),
+        z_bw=info["z_bw"],
+        broadcast=info["broadcast"].astype(bool),
+        deviation=info["deviation"],
+        solve_ms=info["solve_ms"],
+        trigger_ms=info["trigger_ms"],
+        solver_failed=info["solver_failed"].astype(bool),
+        neighbours=info["neighbours"].astype(int),
+        slack_max=info["slack_max"],
+        messages_sent=trace.messages_sent,
+        bytes_sent=trace.bytes_sent,
+        messages_lost=trace.messages_lost,
+        exchange_rounds=trace.rounds,
         area_vertices=sc.area.vertices_array,
-        epsilon=c.epsilon,
-        protocol=c.protocol,
-        seed=sc.seed,
+        ts_s=ts,
+        d_safe_m=sc.nmpc.d_safe_m,
+        d_min_m=d_min(sc),
+        epsilon=sc.comm.epsilon,
+        protocol=sc.comm.protocol,
+        wall_time_s=trace.wall_time_s,
     )

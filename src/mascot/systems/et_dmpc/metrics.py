@@ -61,7 +61,7 @@ def et_dmpc_metrics(result: EtDmpcResult) -> dict[str, object]:
         "safety_distance_m": float(result.d_safe_m),
         "safety_margin_m": float(d.min() - result.d_safe_m),
         "inflated_distance_m": float(result.d_min_m),
-        "max_abs_command_mps": float(np.abs(result.commands).max()),
+        "max_abs_command_mps": float(np.abs(result.inputs).max()),
         "altitude_range_m": [
             float(result.positions[..., 2].min()),
             float(result.positions[..., 2].max()),
@@ -73,7 +73,6 @@ def et_dmpc_metrics(result: EtDmpcResult) -> dict[str, object]:
         "solve_ms_max": float(solve.max()),
         "trigger_ms_median": float(np.median(trig)),
         "trigger_ms_max": float(trig.max()),
-        "messages_lost": int(result.lost.sum()),
         "wall_time_s": float(result.wall_time_s),
         "real_time_factor": float(result.wall_time_s / result.time[-1]),
         **communication_metrics(result),

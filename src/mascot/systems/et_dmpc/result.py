@@ -30,7 +30,8 @@ class EtDmpcResult(NpzTrace):
     ----------
     time : (T+1,) s
     positions, velocities : (T+1, N, 3) m, m/s
-    commands : (T, N, 3) m/s, the velocity commands u_i(k)
+    inputs : (T, N, 3) m/s, the velocity commands u_i(k) (`commands` in a trace written before
+        the name was shared with every swarm)
     reference : (T+1, 3) m, the leader's reference p-bar(t)
     desired : (T+1, N, 3) m, p_1 + delta_i from the true leader (row 0: the reference), (6.5)
     bandwidth : (T, N) measured b_i; z_bw : (T, N) m, H(b_i) of (4.19)
@@ -40,7 +41,8 @@ class EtDmpcResult(NpzTrace):
     solver_failed : (T, N) bool, the solve failed and the shifted previous plan was applied
     neighbours : (T, N) int, agents planned around
     slack_max : (T, N) the largest collision slack of the solve, m^2
-    messages_sent, bytes_sent : (N,) over the run; lost : (N,) copies lost on the way to i
+    messages_sent, bytes_sent : (N,) over the run; messages_lost : (N,) copies lost on the way
+        to i (`lost` in an older trace)
     exchange_rounds : (T,) rounds per step (2 at the first step: the announcement; then 1)
     area_vertices : (V, 2) m, the target area's polygon, counter-clockwise (not closed); a
         trace written before it has `area` (2,), width and height, read as the rectangle
@@ -51,7 +53,7 @@ class EtDmpcResult(NpzTrace):
     time: np.ndarray
     positions: np.ndarray
     velocities: np.ndarray
-    commands: np.ndarray
+    inputs: np.ndarray
     reference: np.ndarray
     desired: np.ndarray
     bandwidth: np.ndarray
@@ -65,7 +67,7 @@ class EtDmpcResult(NpzTrace):
     slack_max: np.ndarray
     messages_sent: np.ndarray
     bytes_sent: np.ndarray
-    lost: np.ndarray
+    messages_lost: np.ndarray
     exchange_rounds: np.ndarray
     area_vertices: np.ndarray
     ts_s: float
@@ -75,7 +77,11 @@ class EtDmpcResult(NpzTrace):
     protocol: str
     wall_time_s: float = 0.0
 
-    LEGACY_FIELDS: ClassVar[LegacyFields] = {"area_vertices": ("area", _rectangle)}
+    LEGACY_FIELDS: ClassVar[LegacyFields] = {
+        "area_vertices": ("area", _rectangle),
+        "inputs": ("commands", np.asarray),
+        "messages_lost": ("lost", np.asarray),
+    }
 
     @property
     def n_agents(self) -> int:

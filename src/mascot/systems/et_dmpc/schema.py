@@ -12,17 +12,11 @@ from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from mascot.scenarios.schema import (
-    AreaConfig,
-    NonNegative,
-    OutputConfig,
-    Positive,
-    ScenarioBase,
-    _Strict,
-)
+from mascot.scenarios.schema import NonNegative, OutputConfig, Positive, ScenarioBase, _Strict
+from mascot.swarm.schema import AreaConfig, CommConfig, PlantConfig
 
 __all__ = [
-    "CommConfig",
+    "EtCommConfig",
     "EtDmpcScenario",
     "FigureEightPath",
     "FormationConfig",
@@ -161,15 +155,15 @@ class EtNmpc(_Strict):
         return self
 
 
-class CommConfig(_Strict):
+class EtCommConfig(CommConfig):
     """When each agent broadcasts its plan (Sec. 6.5.3), and the channel between them.
 
     protocol "event": rule (6.16) with `epsilon` and `t_max`, on the deviation (6.15) normalised
     by the assumed positions ("absolute", as printed) or by their offsets from the agent's
     position ("relative": independent of the frame's origin); "periodic": every `period`
-    steps; "time": every step. loss: probability each copy is lost; delay_steps: fixed delay,
-    plus uniform 0..jitter_steps more (so messages can arrive out of order). radius_m: plan
-    around and send to only the agents within this distance (None: everyone, Sec. 6.3).
+    steps; "time": every step. loss, delay_steps, jitter_steps: the channel, as in every swarm
+    (`mascot.swarm.schema.CommConfig`). radius_m: plan around only the agents within this
+    distance (None: everyone, Sec. 6.3).
     """
 
     protocol: Literal["event", "periodic", "time"] = "event"
@@ -179,9 +173,6 @@ class CommConfig(_Strict):
     t_max: Annotated[int, Field(ge=1)] = 20
     delta: Positive = 1e-6
     period: Annotated[int, Field(ge=1)] = 10
-    loss: Annotated[float, Field(ge=0, lt=1)] = 0.0
-    delay_steps: Annotated[int, Field(ge=0)] = 0
-    jitter_steps: Annotated[int, Field(ge=0)] = 0
     radius_m: Positive | None = None
 
 
@@ -197,7 +188,8 @@ class EtDmpcScenario(ScenarioBase):
     path: Annotated[LawnmowerPath | FigureEightPath, Field(discriminator="kind")] = LawnmowerPath()
     bandwidth: EtBandwidth = EtBandwidth()
     nmpc: EtNmpc = EtNmpc()
-    comm: CommConfig = CommConfig()
+    comm: EtCommConfig = EtCommConfig()
+    plant: PlantConfig = PlantConfig()
     output: OutputConfig = OutputConfig()
 
     @model_validator(mode="after")

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mascot.apps.reproduce import Reproduction, Run, stat
+from mascot.specs.study import Reproduction, Run, stat
 
 __all__ = ["CH6", "THESIS", "ch6_runs", "ch6_summary", "render_ch6"]
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mascot.systems import ProgressCallback, Runner, System, animate_swarm
+from mascot.specs.system import ProgressCallback, Runner, System
 from mascot.systems.grid.result import GridResult
 from mascot.systems.grid.schema import SwarmGridScenario
 
@@ -40,8 +40,7 @@ SYSTEM = System(
         _simulate,
         _plot,
         lambda sc: sc.simulation.max_time_s,
-        read=GridResult.read,
-        animate=animate_swarm,  # the same top view
+        result=GridResult,
     ),
     studies={
         "ch7": (

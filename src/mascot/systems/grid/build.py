@@ -1,4 +1,4 @@
-"""Turn a validated grid scenario (thesis ch. 7) into a wired `GridMission`.
+"""Turn a validated grid scenario (thesis ch. 7) into a wired `Mission`.
 
 Geometric checks (a path that leaves the area) raise `ConfigError` naming the key. The bandwidth
 field comes from `seed` exactly as for ch. 4, so both strategies can fly over the same one; the
@@ -7,38 +7,51 @@ random start positions come from an independent child of the same seed.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
+from mascot.models.dynamics import DoubleIntegrator
 from mascot.planners.grid_formation import GridLayout
 from mascot.planners.rendezvous import assign_cells, random_start
-from mascot.scenarios.build import build_field, check_path, check_start_separation
-from mascot.systems.grid.mission import GridMission
+from mascot.runtime.executor import ExecutorTrace
+from mascot.swarm.mission import Mission
+from mascot.swarm.sensing import BandwidthSensors
+from mascot.swarm.world import (
+    altitude_map,
+    build_field,
+    build_plant,
+    build_transport,
+    check_path,
+    check_start_separation,
+)
+from mascot.systems.grid.plan import GridPlan
+from mascot.systems.grid.result import GridResult
 from mascot.systems.grid.schema import SwarmGridScenario
 
-__all__ = ["build_grid_mission", "check_grid"]
+__all__ = ["build_grid_mission", "check_grid", "grid_plan", "grid_result"]
 
 
 def check_grid(sc: SwarmGridScenario) -> None:
     """Every check beyond the schema: the path lies in the area, a random start can be drawn
     in its box, and the grid's agents start at least 2 r_safe apart (a random start keeps its
     own separation, checked by the schema)."""
-    mission = build_grid_mission(sc)  # draws the random start, refused if it cannot be
+    plan = grid_plan(sc)  # draws the random start, refused if it cannot be
     if sc.grid.start == "grid":
         check_start_separation(
-            mission.grid_at_start(), 2 * sc.grid.r_safe_m, "grid.gamma_m",
+            plan.grid_at_start(), 2 * sc.grid.r_safe_m, "grid.gamma_m",
             "lower it or start higher (grid.initial_altitude_m)",
         )  # fmt: skip
 
 
-def build_grid_mission(sc: SwarmGridScenario) -> GridMission:
+def grid_plan(sc: SwarmGridScenario) -> GridPlan:
+    """The mission's configuration, the random start drawn (seeded by `seed`'s first child)."""
     g = sc.grid
-    mission = GridMission(
+    plan = GridPlan(
         layout=GridLayout.from_cells(g.cells),
         path=check_path(sc),
         path_speed=sc.path_speed_mps,
-        field=build_field(sc),
-        b_range=(sc.bandwidth.min_kbps, sc.bandwidth.max_kbps),
-        z_range=(sc.altitude.z_min_m, sc.altitude.z_max_m),
+        altitude=altitude_map(sc),
         z0=g.initial_altitude_m,
         kp=g.kp,
         kd=g.kd,
@@ -57,11 +70,89 @@ def build_grid_mission(sc: SwarmGridScenario) -> GridMission:
         rng = np.random.default_rng(np.random.SeedSequence(sc.seed).spawn(1)[0])
         starts = random_start(
             rng,
-            mission.path.start,
-            mission.layout.n_agents,
+            plan.path.start,
+            plan.layout.n_agents,
             box_m=g.start_box_m,
             min_separation_m=g.start_min_separation_m,
         )
-        mission.rendezvous_start = starts[assign_cells(starts, mission.grid_at_start())]
-    mission.agents = mission.make_agents()
-    return mission
+        plan = replace(plan, rendezvous_start=starts[assign_cells(starts, plan.grid_at_start())])
+    return plan
+
+
+def build_grid_mission(sc: SwarmGridScenario) -> Mission:
+    """The ch. 7 mission: the grid agents on double integrators (7.1) at the control rate,
+    with the bandwidth field as their sensor; the rendezvous (if any), then the mission until
+    the leader reaches the path's end or `simulation.max_time_s` of mission."""
+    plan = grid_plan(sc)
+    field = build_field(sc)
+    rendezvous = plan.rendezvous()
+    steps, end = plan.mission_steps, plan.path.end
+    n = plan.layout.n_agents
+    x0 = np.column_stack([plan.start(), np.zeros((n, 3))])
+
+    def stop(k: int, states: np.ndarray, info: list[dict]) -> bool:
+        leader = info[0]
+        if leader["mission_step"] + 1 >= steps:
+            return True
+        return leader["at_end"] and np.linalg.norm(states[0, :2] - end) <= plan.goal_tolerance
+
+    def result(trace: ExecutorTrace) -> GridResult:
+        return grid_result(trace, plan, field)
+
+    budget = 0 if rendezvous is None else rendezvous.budget_steps
+    return Mission(
+        plant=build_plant(sc.plant, DoubleIntegrator(plan.ts), x0),
+        agents=plan.agents(),
+        sensors=BandwidthSensors(field),
+        transport=build_transport(sc.comm),
+        stop=stop,
+        result=result,
+        steps=budget + steps,
+        ts=plan.ts,
+        horizon_s=plan.max_time + (0.0 if rendezvous is None else rendezvous.lines.duration_s),
+        seed=sc.seed,
+    )
+
+
+def grid_result(trace: ExecutorTrace, plan: GridPlan, field) -> GridResult:
+    """The result of a ch. 7 trace (states are (p, v), (7.1)); what each agent measured is the
+    field at its recorded position."""
+    states, n = trace.states, plan.layout.n_agents
+    leader = trace.agent_info[0]
+    mission = leader["mission_step"] >= 0
+    last_ref = leader["reference"][-1, :2] if len(mission) else plan.path.point(0.0)
+    end = plan.path.end
+    return GridResult(
+        time=plan.ts * np.arange(len(states)),
+        positions=states[:, :, :3],
+        velocities=states[:, :, 3:],
+        inputs=trace.commands,
+        references=trace.info["reference"].reshape(-1, n, 3),
+        bandwidth=field(states[..., 0], states[..., 1]),
+        path_ref=np.vstack([leader["carrot"].reshape(-1, 2), last_ref]),
+        cells=plan.layout.cells.copy(),
+        path_xy=plan.path.xy[np.linspace(0, len(plan.path.xy) - 1, 1000).astype(int)],
+        area_vertices=np.array(plan.area_vertices, dtype=float),
+        bandwidth_grid=field.values,
+        bandwidth_cell_m=float(field.cell_m),
+        rendezvous_start=plan.start()[:, :2],
+        messages_sent=trace.messages_sent,
+        bytes_sent=trace.bytes_sent,
+        messages_lost=trace.messages_lost,
+        exchange_rounds=trace.rounds,
+        ts_s=plan.ts,
+        aperture_deg=plan.aperture_deg,
+        r_safe_m=plan.r_safe,
+        m_mps=plan.m,
+        kp=plan.kp,
+        kd=plan.kd,
+        path_speed_mps=plan.path_speed,
+        gamma_m=plan.gamma,
+        mission_start=int(np.argmax(mission)) if mission.any() else len(mission),
+        rendezvous_converged=bool(leader["converged"][-1]) if len(mission) else True,
+        mission_complete=bool(
+            len(mission)
+            and leader["at_end"][-1]
+            and np.linalg.norm(states[-1, 0, :2] - end) <= plan.goal_tolerance
+        ),
+    )

@@ -15,14 +15,14 @@ from shapely.geometry.base import BaseGeometry
 
 from mascot.metrics.coverage import swept_area
 from mascot.metrics.formation import circularity, mission_samples
-from mascot.plots.files import TAB10, save_figures
+from mascot.plots.comparison import plot_circularity
+from mascot.plots.files import save_figures
 from mascot.plots.swarm import LEADER_COLOR, _draw_covered_2d, _planar_limits, agent_colors
 from mascot.systems.grid.result import GridResult
 
 __all__ = [
     "SNAPSHOT_TIMES_S",
     "plot_altitude_tracking",
-    "plot_circularity",
     "plot_control_inputs",
     "plot_grid_coverage",
     "plot_leader_velocity",
@@ -191,20 +191,6 @@ def plot_rendezvous(result: GridResult) -> Figure:
     ax_d.set(xlabel="t [s]", ylabel="distance [m]", ylim=(0, None), title="Smallest distance")
     ax_d.grid(alpha=0.3)
     ax_d.legend(fontsize=8)
-    return fig
-
-
-def plot_circularity(
-    series: dict[str, tuple[np.ndarray, np.ndarray]], colors: tuple[str, ...] = TAB10
-) -> Figure:
-    """Circularity CP(t) (7.39) of one or more runs: label -> (time s, CP); Fig. 7.4.6."""
-    fig = Figure(figsize=(9.0, 4.0), layout="constrained")
-    ax = fig.add_subplot()
-    for (label, (t, cp)), color in zip(series.items(), colors, strict=False):
-        ax.plot(t, cp, lw=1.0, color=color, label=f"{label} (mean {cp.mean():.2f})")
-    ax.set(xlabel="t [s]", ylabel="CP(t)", ylim=(0, 1))
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=9)
     return fig
 
 

@@ -1,18 +1,19 @@
 """Result container of a grid-formation mission (thesis ch. 7) and its `trace.npz` form.
 
-Axis convention `(time, agent, dim)` as in `SwarmResult`; sample k is time k * ts_s. States have
-T + 1 samples, inputs and references T (the reference of step k is computed from the state at
-sample k). Agent a sits in grid cell `cells[a]`; agent 0 is the leader at (0, 0). Samples before
-`mission_start` are the rendezvous (none when the swarm starts in its grid).
+Axis convention `(time, agent, dim)` as in every `SwarmTrace`; sample k is time k * ts_s.
+States have T + 1 samples, inputs and references T (the reference of step k is computed from
+the state at sample k). Agent a sits in grid cell `cells[a]`; agent 0 is the leader at (0, 0).
+Samples before `mission_start` are the rendezvous (none when the swarm starts in its grid).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from mascot.runtime.trace import SwarmTrace
+from mascot.swarm.trace import SwarmTrace
 
 __all__ = ["GridResult"]
 
@@ -51,3 +52,17 @@ class GridResult(SwarmTrace):
     def mission(self, every: int = 1) -> slice:
         """Slice of the state samples of the mission proper, every `every`-th sample."""
         return slice(self.mission_start, None, every)
+
+    HEADLINE_METRICS: ClassVar[tuple[str, ...]] = (
+        "covered_area_m2",
+        "covered_area_in_target_m2",
+        "circularity_mean",
+        "circularity_min",
+        "coverage_gap_time_s",
+        "mission_time_s",
+        "min_distance_m",
+    )
+
+    def phase(self, k: int) -> str:
+        """'rendezvous' before the mission starts, then 'mission'."""
+        return "rendezvous" if k < self.mission_start else "mission"

@@ -13,18 +13,22 @@ from pydantic import Field, field_validator, model_validator
 
 from mascot.planners.grid_formation import check_admissible
 from mascot.scenarios.schema import (
+    NonNegative,
+    OutputConfig,
+    Positive,
+    ScenarioBase,
+    _Strict,
+    check_run_length,
+)
+from mascot.swarm.schema import (
     AltitudeConfig,
     AreaConfig,
     BandwidthConfig,
     CameraConfig,
-    NonNegative,
-    OutputConfig,
+    CommConfig,
     PathConfig,
-    Positive,
-    ScenarioBase,
+    PlantConfig,
     SinePath,
-    _Strict,
-    check_run_length,
     check_sample_time,
 )
 
@@ -99,6 +103,8 @@ class SwarmGridScenario(ScenarioBase):
     camera: CameraConfig = CameraConfig()
     grid: GridConfig = GridConfig()
     path: PathConfig = SinePath()
+    comm: CommConfig = CommConfig()
+    plant: PlantConfig = PlantConfig()
     metrics: GridMetricsConfig = GridMetricsConfig()
     output: OutputConfig = OutputConfig()
 

@@ -7,10 +7,10 @@ from pathlib import Path
 
 import numpy as np
 
-from mascot.apps.reproduce import Reproduction, Run, over_seeds, stat
 from mascot.scenarios.comparison_schema import ComparisonFile
+from mascot.scenarios.files import EXPERIMENTS_DIR
 from mascot.scenarios.loading import read_toml, validate
-from mascot.scenarios.registry import EXPERIMENTS_DIR
+from mascot.specs.study import Reproduction, Run, over_seeds, stat
 
 __all__ = ["CH7", "ch7_runs", "ch7_summary", "render_ch7"]
 
@@ -51,8 +51,8 @@ def ch7_runs(*, quick: bool = False) -> list[Run]:
 
 def ch7_summary(results: dict[str, dict], out_dir: Path) -> dict:
     """The study's numbers, and Figs. 7.4.5/7.4.6 from the seed-0 comparison runs."""
-    from mascot.apps.compare import comparison_figures
-    from mascot.apps.pipeline import read_run
+    from mascot.plots.comparison import comparison_figures
+    from mascot.swarm.trace import SwarmTrace
 
     m = results["mission"]
     corner_keys = {
@@ -96,8 +96,10 @@ def ch7_summary(results: dict[str, dict], out_dir: Path) -> dict:
         }
         for label in labels[:-1]
     }
+    # Every kept run's trace read as what the figures need of it, whichever its strategy.
     loaded = {
-        label: read_run(out_dir / f"{name}_seed0")[1] for label, name, _, _ in _comparison_runs()
+        label: SwarmTrace.read(out_dir / f"{name}_seed0" / "trace.npz")
+        for label, name, _, _ in _comparison_runs()
     }
     comparison_figures(loaded, out_dir, sample_s=0.1)
     return {

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mascot.systems import ProgressCallback, Runner, System
+from mascot.specs.system import ProgressCallback, Runner, System
 from mascot.systems.microgrid.result import MicrogridResult
 from mascot.systems.microgrid.schema import MicrogridScenario
 
@@ -54,7 +54,7 @@ SYSTEM = System(
         _simulate,
         _plot,
         lambda sc: sc.simulation.duration_s,
-        read=MicrogridResult.read,
+        result=MicrogridResult,
         note=_note,
     ),
     studies={

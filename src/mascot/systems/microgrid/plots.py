@@ -20,6 +20,7 @@ timeline of a long trace use the majority mode of each bin. Numbers printed on t
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -48,6 +49,7 @@ __all__ = [
     "plot_currents_day",
     "plot_mode_timeline",
     "plot_res_currents",
+    "plot_run_current_loop",
     "plot_soc",
     "save_microgrid_plots",
     "time_unit",
@@ -541,12 +543,32 @@ def plot_mode_timeline(result: MicrogridResult) -> Figure:
     return fig
 
 
+def plot_run_current_loop(result: MicrogridResult) -> Figure:
+    """`plots.converter.plot_current_loop` of the loop a converter-plant run used (its
+    converter and PI, from `MicrogridResult.current_loop`) beside the slow filter with the same
+    plant gain K and PI.
+
+    Raises ValueError if the result records no current loop (ideal converters).
+    """
+    # imported here: the loop analysis loads python-control, which the other figures skip
+    from mascot.controllers.current_loop import loop_analysis
+    from mascot.models.converter import SLOW_FILTER
+    from mascot.plots.converter import plot_current_loop
+
+    loop = result.current_loop()
+    if loop is None:
+        raise ValueError("the result records no current loop (ideal converters)")
+    params, gains = loop
+    slow = replace(SLOW_FILTER, gain_a=params.gain_a)
+    return plot_current_loop(loop_analysis(params, gains), loop_analysis(slow, gains))
+
+
 def save_microgrid_plots(result: MicrogridResult, out_dir: str | Path) -> list[Path]:
     """Write the microgrid figures as PNGs (dpi 130) into `out_dir`; return their paths.
 
     currents_day, soc, battery_currents (+ battery_currents_zoom for the converter plant),
     res_currents, bus_voltage and mode_timeline (+ current_loop when the result records the
-    converter plant's current loop, `mascot.plots.converter.plot_run_current_loop`).
+    converter plant's current loop, `plot_run_current_loop`).
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -564,7 +586,5 @@ def save_microgrid_plots(result: MicrogridResult, out_dir: str | Path) -> list[P
     }
     if result.current_loop() is not None:
         # imported here: the loop analysis loads python-control, which the other figures skip
-        from mascot.plots.converter import plot_run_current_loop
-
         builders["current_loop.png"] = lambda: plot_run_current_loop(result)
     return save_figures(builders, out)

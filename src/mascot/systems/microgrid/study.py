@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import replace
 from pathlib import Path
 
-from mascot.apps.reproduce import Reproduction, Run
+from mascot.specs.study import Reproduction, Run
 
 __all__ = ["CH8", "ch8_runs", "ch8_summary", "render_ch8"]
 

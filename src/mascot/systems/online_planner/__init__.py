@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mascot.systems import ProgressCallback, Runner, System, animate_swarm
+from mascot.specs.system import ProgressCallback, Runner, System
 from mascot.systems.online_planner.result import CoverageResult
 from mascot.systems.online_planner.schema import OnlineCoverageScenario
 
@@ -49,8 +49,7 @@ SYSTEM = System(
         _simulate,
         _plot,
         lambda sc: sc.simulation.max_time_s,
-        read=CoverageResult.read,
-        animate=animate_swarm,
+        result=CoverageResult,
     ),
     studies={
         "ch5": (

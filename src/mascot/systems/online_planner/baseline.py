@@ -1,7 +1,7 @@
 """The fixed-altitude boustrophedon baseline of the ch. 5 coverage mission: the lawnmower path
 the online planner adapts (thesis Sec. 5.3), flown at one altitude, on the same area and
 bandwidth field, run and measured by the same mission, result and metrics code
-(`CoverageMission`, `CoverageResult`, `coverage_metrics`).
+(`swarm.mission.Mission`, `CoverageResult`, `coverage_metrics`).
 
 The plan, decided once before take-off from the scenario (all lengths m, speeds m/s):
 
@@ -32,22 +32,22 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mascot.environment.bandwidth import reference_altitude
 from mascot.errors import ConfigError
 from mascot.metrics.coverage_grid import CoverageGrid
 from mascot.models.dynamics import SingleIntegrator
 from mascot.planners.boustrophedon import boustrophedon_lanes
 from mascot.planners.paths import ArcLengthPath
-from mascot.runtime.agent import StepOutput
+from mascot.runtime.agent import Schedule, StepContext, StepOutput
 from mascot.runtime.executor import ExecutorTrace
-from mascot.scenarios.build import build_field
-from mascot.systems.online_planner.mission import CoverageMission
+from mascot.swarm.leader_follower.result import leader_follower_result
+from mascot.swarm.mission import Mission
+from mascot.swarm.sensing import BandwidthSensors, Measurement
+from mascot.swarm.world import altitude_map, build_field, build_plant, build_transport
+from mascot.systems.online_planner.result import CoverageResult, planner_fields
 from mascot.systems.online_planner.schema import OnlineCoverageScenario
-from mascot.systems.path_nmpc.agents import Measurement
 
 __all__ = [
     "BaselineAgent",
-    "BaselineMission",
     "BaselinePlan",
     "baseline_plan",
     "build_baseline_mission",
@@ -56,6 +56,7 @@ __all__ = [
 
 # An agent is at its path's end (`done`) within this distance of it, m.
 DONE_TOLERANCE_M = 0.01
+_ALONE: Schedule = (frozenset(),)  # one round, no message
 # A spacing floored at 2 R_safe is this much (relative) larger, so that the round-off of the
 # positions (~1e-14 m) never brings a pair below 2 R_safe.
 _SAFE_MARGIN = 1e-9
@@ -100,15 +101,7 @@ def baseline_plan(sc: OnlineCoverageScenario, b_mean_kbps: float | None = None) 
     if adjacent footprints would not overlap at a spacing of 2 R_safe."""
     if b_mean_kbps is None:
         b_mean_kbps = mean_bandwidth(sc, build_field(sc))
-    z = float(
-        reference_altitude(
-            b_mean_kbps,
-            b_min=sc.bandwidth.min_kbps,
-            b_max=sc.bandwidth.max_kbps,
-            z_min=sc.altitude.z_min_m,
-            z_max=sc.altitude.z_max_m,
-        )
-    )
+    z = altitude_map(sc)(b_mean_kbps)
     half = z * math.tan(math.radians(sc.camera.aperture_deg) / 2)
     keep = 1.0 - sc.planner.l_thr_pct / 100.0  # fraction of a side not overlapped
     spacing = max(2 * half * keep, 2 * sc.nmpc.r_safe_m * (1 + _SAFE_MARGIN))
@@ -149,11 +142,12 @@ class BaselineAgent:
     per axis, u_z = clip((z_b - z) / Ts, +-u_z,max): a P law of gain 1/Ts on the one-step-ahead
     reference, deadbeat (exact tracking) wherever the bounds do not bind.
 
-    It sends nothing and reads no message; its info: `path_point` (2,) m, r_{k+1}, the point
-    it steers to; `turning`, r_{k+1} lies on a connecting segment between lanes; `done`, its
-    reference is at the path's end and it is within `DONE_TOLERANCE_M` of it; `planner_p` nan
-    (no online planner); and `recovery`, `solve_ms`, `solver_failed`, `safety_active` (False,
-    0, False, False) for the mission's result, which has them for every ch. 5 agent.
+    It sends nothing and reads no message (one round a step); its info: `path_point` (2,) m,
+    r_{k+1}, the point it steers to; `turning`, r_{k+1} lies on a connecting segment between
+    lanes; `done`, its reference is at the path's end and it is within `DONE_TOLERANCE_M` of it;
+    `planner_p` nan (no online planner); and `recovery`, `solve_ms`, `solver_failed`,
+    `safety_active`, `stale_states` (False, 0, False, False, 0) for the mission's result, which
+    has them for every ch. 5 agent.
     """
 
     def __init__(
@@ -178,9 +172,14 @@ class BaselineAgent:
         self.uz_max = float(uz_max_mps)
         self.ts = float(ts_s)
         self.start_step = int(start_step)
+        box = np.array([self.uxy_max, self.uxy_max, self.uz_max])
+        self.bounds = (-box, box)
 
     def reset(self, seed: int) -> None:
         """Nothing to forget: the agent is a function of the time and its measurement."""
+
+    def schedule(self, k: int) -> Schedule:
+        return _ALONE
 
     def _arc(self, k: int) -> float:
         """Arc length of the reference at sample k, m (clipped to the path's length)."""
@@ -191,9 +190,9 @@ class BaselineAgent:
         ends, starts = self.lane_arcs[:-1, 1], self.lane_arcs[1:, 0]
         return bool(np.any((s > ends) & (s < starts)))
 
-    def step(self, t: float, measurement: Measurement, inbox: list) -> StepOutput:
-        """The command at time t, s (class docstring)."""
-        k = int(round(t / self.ts))
+    def step(self, ctx: StepContext, measurement: Measurement, inbox: list) -> StepOutput:
+        """The command of step ctx.k (class docstring)."""
+        k = ctx.k
         p = np.asarray(measurement.position, dtype=float)
         s_next = self._arc(k + 1)
         ref = self.path.point(s_next)
@@ -211,25 +210,9 @@ class BaselineAgent:
             "solve_ms": 0.0,
             "solver_failed": False,
             "safety_active": False,
+            "stale_states": 0,
         }
         return StepOutput(np.array([u_xy[0], u_xy[1], u_z]), [], info)
-
-
-@dataclass
-class BaselineMission(CoverageMission):
-    """The baseline's mission: a `CoverageMission` that ends when every agent is done (the
-    formation has reached its path's end) and draws the leader's planned path."""
-
-    plan: BaselinePlan | None = None
-
-    def _stop(self, k: int, states: np.ndarray, info: list[dict]) -> bool:
-        return all(bool(i["done"]) for i in info)
-
-    def _reference(self, trace: ExecutorTrace) -> dict[str, np.ndarray]:
-        ref = super()._reference(trace)
-        if self.plan is not None:
-            ref["path_xy"] = self.plan.centre_path + np.array([0.0, self.plan.offsets_m[0]])
-        return ref
 
 
 def mean_bandwidth(sc: OnlineCoverageScenario, field) -> float:
@@ -241,7 +224,7 @@ def mean_bandwidth(sc: OnlineCoverageScenario, field) -> float:
     return float(np.mean(field(x[grid.inside], y[grid.inside])))
 
 
-def build_baseline_mission(sc: OnlineCoverageScenario) -> BaselineMission:
+def build_baseline_mission(sc: OnlineCoverageScenario) -> Mission:
     """Wire the fixed-altitude boustrophedon baseline of a ch. 5 scenario (module docstring);
     the agents start at their slots at the path's start at `swarm.initial_altitude_m`."""
     field = build_field(sc)
@@ -273,18 +256,27 @@ def build_baseline_mission(sc: OnlineCoverageScenario) -> BaselineMission:
     order = np.argsort(-plan.offsets_m)  # agents from the top slot down
     edges = np.column_stack([order[:-1], order[1:]])  # adjacent slots
     model = SingleIntegrator(ts)
-    return BaselineMission(
+
+    def stop(k: int, states: np.ndarray, info: list[dict]) -> bool:
+        return all(bool(i["done"]) for i in info)
+
+    def result(trace: ExecutorTrace) -> CoverageResult:
+        fields = planner_fields(trace, pos0[0, :2])
+        fields["path_xy"] = plan.centre_path + np.array([0.0, plan.offsets_m[0]])
+        return leader_follower_result(
+            CoverageResult, trace, field=field, altitude=altitude_map(sc),
+            area_vertices=sc.area.vertices_array, actuation_edges=edges,
+            aperture_deg=sc.camera.aperture_deg, r_safe_m=nm.r_safe_m, ts_s=ts, **fields,
+        )  # fmt: skip
+
+    return Mission(
+        plant=build_plant(sc.plant, model, pos0),
         agents=agents,
-        model=model,
-        path=None,
-        field=field,
-        initial_positions=pos0,
-        actuation_edges=edges,
-        b_range=(sc.bandwidth.min_kbps, sc.bandwidth.max_kbps),
-        z_range=(sc.altitude.z_min_m, sc.altitude.z_max_m),
-        max_time=sc.simulation.max_time_s,
-        aperture_deg=sc.camera.aperture_deg,
-        r_safe=nm.r_safe_m,
-        area_vertices=sc.area.vertices_array,
-        plan=plan,
+        sensors=BandwidthSensors(field),
+        transport=build_transport(sc.comm),
+        stop=stop,
+        result=result,
+        steps=int(round(sc.simulation.max_time_s / ts)),
+        ts=ts,
+        seed=sc.seed,
     )

@@ -1,5 +1,7 @@
-"""Wiring of a ch. 5 mission from its scenario: the ch. 4 agents, the leader's reference given
-by the online planner instead of a path. Geometric misfits raise `ConfigError` naming the key."""
+"""Wiring of a ch. 5 mission from its scenario: the leader-follower swarm
+(`swarm.leader_follower`), the leader's reference given by the online planner instead of a
+path; it ends when the planner reports the area's lowest edge covered (Sec. 5.5). Geometric
+misfits raise `ConfigError` naming the key."""
 
 from __future__ import annotations
 
@@ -8,14 +10,14 @@ import shapely
 
 from mascot.errors import ConfigError
 from mascot.metrics.coverage_grid import CoverageGrid
-from mascot.models.dynamics import SingleIntegrator
 from mascot.planners.online_coverage import ConvexArea, OnlineCoveragePlanner, PlannerSettings
-from mascot.scenarios.build import build_field, check_start_separation
-from mascot.systems.online_planner.agents import PlannerReference
+from mascot.swarm.leader_follower.wiring import leader_follower_mission
+from mascot.swarm.mission import Mission
+from mascot.swarm.world import check_start_separation
 from mascot.systems.online_planner.baseline import baseline_plan, build_baseline_mission
-from mascot.systems.online_planner.mission import CoverageMission
+from mascot.systems.online_planner.reference import PlannerReference
+from mascot.systems.online_planner.result import CoverageResult, planner_fields
 from mascot.systems.online_planner.schema import OnlineCoverageScenario
-from mascot.systems.path_nmpc.build import leader_follower_agents
 
 __all__ = ["build_coverage_mission", "check_scenario", "initial_positions", "planner_area"]
 
@@ -85,7 +87,7 @@ def check_scenario(sc: OnlineCoverageScenario) -> np.ndarray | None:
     return pos0
 
 
-def build_coverage_mission(sc: OnlineCoverageScenario) -> CoverageMission:
+def build_coverage_mission(sc: OnlineCoverageScenario) -> Mission:
     """Wire a ch. 5 mission from its scenario (raises ConfigError for geometric misfits)."""
     if sc.planner.kind == "boustrophedon":
         planner_area(sc)
@@ -101,19 +103,11 @@ def build_coverage_mission(sc: OnlineCoverageScenario) -> CoverageMission:
     reference = PlannerReference(
         OnlineCoveragePlanner(area, settings, grid), tan_half=tan_half, n_p=sc.nmpc.np
     )
-    model = SingleIntegrator(sc.simulation.ts_s)
-    agents, edges = leader_follower_agents(sc, model, reference)
-    return CoverageMission(
-        agents=agents,
-        model=model,
-        path=None,
-        field=build_field(sc),
-        initial_positions=pos0,
-        actuation_edges=edges,
-        b_range=(sc.bandwidth.min_kbps, sc.bandwidth.max_kbps),
-        z_range=(sc.altitude.z_min_m, sc.altitude.z_max_m),
-        max_time=sc.simulation.max_time_s,
-        aperture_deg=sc.camera.aperture_deg,
-        r_safe=sc.nmpc.r_safe_m,
-        area_vertices=np.asarray(area.vertices, dtype=float),
-    )
+
+    def stop(k: int, states: np.ndarray, info: list[dict]) -> bool:
+        return bool(info[0]["done"])
+
+    return leader_follower_mission(
+        sc, reference=reference, start=pos0, stop=stop, result=CoverageResult,
+        fields=lambda trace: planner_fields(trace, pos0[0, :2]),
+    )  # fmt: skip

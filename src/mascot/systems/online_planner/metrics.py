@@ -1,5 +1,5 @@
-"""Metrics of a ch. 5 mission: the ch. 4 metrics and what coverage adds (Sec. 5.4, 5.7), a pure
-function of the `CoverageResult` (keys documented in docs/scenarios.md).
+"""Metrics of a ch. 5 mission: the leader-follower metrics and what coverage adds (Sec. 5.4,
+5.7), a pure function of the `CoverageResult` (keys documented in docs/scenarios.md).
 
 Coverage is recounted from the flown trace on a raster of its own (`CoverageGrid`, the
 footprints at every sample), independent of what the leader's planner believed.
@@ -11,8 +11,8 @@ import numpy as np
 
 from mascot.metrics.coverage import rising_edges
 from mascot.metrics.coverage_grid import CoverageGrid
+from mascot.swarm.leader_follower.metrics import leader_follower_metrics
 from mascot.systems.online_planner.result import CoverageResult
-from mascot.systems.path_nmpc.metrics import swarm_metrics
 
 __all__ = ["ABOVE_TOLERANCE_M", "coverage_grid", "coverage_metrics"]
 
@@ -68,7 +68,7 @@ def coverage_metrics(
     far = np.abs(gap) > ABOVE_TOLERANCE_M
     toward = np.sign(result.inputs[:, :, 2]) == np.sign(gap)
     return {
-        **swarm_metrics(result, transient_s=transient_s),
+        **leader_follower_metrics(result, transient_s=transient_s),
         "coverage_pct": 100.0 * grid.coverage_fraction,
         "coverage_series": {
             "time_s": result.time[::every].tolist(),

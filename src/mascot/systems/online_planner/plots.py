@@ -24,14 +24,17 @@ from matplotlib.patches import Patch, Polygon, Rectangle
 
 from mascot.metrics.coverage_grid import CoverageGrid
 from mascot.plots.files import save_figures
-from mascot.plots.swarm import LEADER_COLOR, _planar_limits, agent_colors, bandwidth_extent
+from mascot.plots.swarm import (
+    LEADER_COLOR,
+    _planar_limits,
+    agent_colors,
+    bandwidth_extent,
+    plot_min_distance,
+    runs_of,
+    shade_recovery,
+)
 from mascot.systems.online_planner.metrics import coverage_grid
 from mascot.systems.online_planner.result import CoverageResult
-from mascot.systems.path_nmpc.plots import (
-    _runs,
-    _shade_recovery,
-    plot_min_distance,
-)
 
 __all__ = [
     "PLANNED_PATH_COLOR",
@@ -65,7 +68,7 @@ def _thin(n: int, points: int = _TRAIL_POINTS) -> np.ndarray:
 def turning_intervals(result: CoverageResult) -> list[tuple[float, float]]:
     """Time intervals (t0, t1) s of the planner's turning manoeuvres (`turning[k]` holds over
     the step [t_k, t_k+1))."""
-    return [(float(result.time[a]), float(result.time[b])) for a, b in _runs(result.turning)]
+    return [(float(result.time[a]), float(result.time[b])) for a, b in runs_of(result.turning)]
 
 
 def _shade_turning(ax: Axes, result: CoverageResult) -> None:
@@ -234,7 +237,7 @@ def plot_coverage_time(result: CoverageResult, grid: CoverageGrid) -> Figure:
     fig = Figure(figsize=(9.0, 4.5), layout="constrained")
     ax = fig.add_subplot()
     _shade_turning(ax, result)
-    _shade_recovery(ax, result)
+    shade_recovery(ax, result)
     series = 100.0 * grid.coverage_series(len(result.time))
     ax.plot(result.time, series, color="k", linewidth=1.4, label="covered area", gid="coverage")
     final = float(series[-1]) if len(series) else 0.0
@@ -288,7 +291,7 @@ def plot_altitude_tracking(
             above.xaxis.set_tick_params(labelbottom=True)
             above.set_xlabel("time [s]")
             continue
-        _shade_recovery(ax, result)
+        shade_recovery(ax, result)
         ax.plot(t, z_ref[:, i], color="k", linewidth=0.7, label="reference $z_{ref,i}(b_i)$")
         ax.plot(t, z[:, i], color=colors[i], linewidth=1.4, label="altitude $z_i$")
         if z_bounds is not None:
@@ -344,7 +347,7 @@ def plot_planner(
     ax_p, ax_h = fig.subplots(2, 1, sharex=True)
     for ax in (ax_p, ax_h):
         _shade_turning(ax, result)
-        _shade_recovery(ax, result)
+        shade_recovery(ax, result)
         ax.grid(alpha=0.3)
     ax_p.axhspan(
         l_thr_pct,

@@ -7,22 +7,8 @@ from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from mascot.scenarios.schema import (
-    AltitudeConfig,
-    AreaConfig,
-    BandwidthConfig,
-    CameraConfig,
-    NonNegative,
-    OutputConfig,
-    Positive,
-    ScenarioBase,
-    SimulationConfig,
-    SwarmConfig,
-    _Strict,
-    check_run_length,
-    check_sample_time,
-)
-from mascot.systems.path_nmpc.schema import (
+from mascot.scenarios.schema import NonNegative, OutputConfig, Positive, ScenarioBase, _Strict
+from mascot.swarm.leader_follower.schema import (
     FollowerRecoveryWeights,
     FollowerTrackingWeights,
     LeaderRecoveryWeights,
@@ -32,6 +18,17 @@ from mascot.systems.path_nmpc.schema import (
     RecoveryConfig,
     SafetyConfig,
     WeightsConfig,
+    check_leader_follower,
+)
+from mascot.swarm.schema import (
+    AltitudeConfig,
+    AreaConfig,
+    BandwidthConfig,
+    CameraConfig,
+    CommConfig,
+    PlantConfig,
+    SimulationConfig,
+    SwarmConfig,
 )
 
 __all__ = ["OnlineCoverageScenario", "OnlineNmpcConfig", "PlannerConfig", "Weights51"]
@@ -158,22 +155,12 @@ class OnlineCoverageScenario(ScenarioBase):
     nmpc: OnlineNmpcConfig = OnlineNmpcConfig()
     recovery: Recovery5 = Recovery5()
     safety: SafetyConfig = SafetyConfig()
+    comm: CommConfig = CommConfig()
+    plant: PlantConfig = PlantConfig()
     metrics: MetricsConfig = MetricsConfig()
     output: OutputConfig = OutputConfig()
 
     @model_validator(mode="after")
     def _physical(self) -> OnlineCoverageScenario:
-        nm = self.nmpc
-        self.altitude.check_start(self.swarm.initial_altitude_m, "swarm.initial_altitude_m")
-        if nm.leader_uxy_max_mps > nm.follower_uxy_max_mps:
-            raise ValueError(
-                f"nmpc.leader_uxy_max_mps: must be <= nmpc.follower_uxy_max_mps "
-                f"({nm.follower_uxy_max_mps:g}): followers slower than the leader cannot keep "
-                f"their overlap with it, got {nm.leader_uxy_max_mps:g}"
-            )
-        check_sample_time(
-            self.simulation.ts_s, nm.follower_uxy_max_mps, 2 * nm.r_safe_m,
-            "nmpc.follower_uxy_max_mps",
-        )  # fmt: skip
-        check_run_length(self.simulation.max_time_s, self.simulation.ts_s, self.swarm.n_agents)
+        check_leader_follower(self)
         return self

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mascot.apps.reproduce import Reproduction, Run, seed_runs, stat
+from mascot.specs.study import Reproduction, Run, seed_runs, stat
 
 __all__ = ["CH5", "ch5_runs", "ch5_summary", "render_ch5"]
 
@@ -42,12 +42,19 @@ def _baseline(online: str) -> str:
     return f"baseline_{online.rsplit('_seed', 1)[0]}"
 
 
+def _rect_n3_weights():
+    """The NMPC weights of the shipped rectangle N = 3 scenario (the sensitivity's centre)."""
+    from mascot.scenarios.files import EXPERIMENTS_DIR
+    from mascot.scenarios.loading import load_as
+    from mascot.systems.online_planner.schema import OnlineCoverageScenario
+
+    return load_as(OnlineCoverageScenario, EXPERIMENTS_DIR / "ch5_rect_n3.toml").nmpc.weights
+
+
 def _sensitivity_sets(weight: str, value: float | None) -> tuple[str, ...]:
-    from mascot.scenarios.loading import load_scenario
-    from mascot.scenarios.registry import EXPERIMENTS_DIR
     from mascot.systems.online_planner.tuning import weight_overrides
 
-    base = load_scenario(EXPERIMENTS_DIR / "ch5_rect_n3.toml").nmpc.weights
+    base = _rect_n3_weights()
     sets = weight_overrides({weight: value}, base) if value is not None else []
     return (f"simulation.max_time_s={CAP_S}", *sets)
 
@@ -134,10 +141,7 @@ def ch5_summary(results: dict[str, dict], out_dir: Path) -> dict:
                 "baseline": _mission(results[_baseline(online)])}
         for label, (online, _) in VERSUS.items()
     }  # fmt: skip
-    from mascot.scenarios.loading import load_scenario
-    from mascot.scenarios.registry import EXPERIMENTS_DIR
-
-    base_weights = load_scenario(EXPERIMENTS_DIR / "ch5_rect_n3.toml").nmpc.weights
+    base_weights = _rect_n3_weights()
     own = shared_values(base_weights)
     sensitivity = {}
     for weight, values in SENSITIVITY.items():

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mascot.systems import ProgressCallback, Runner, System, animate_swarm
-from mascot.systems.path_nmpc.result import SwarmResult
+from mascot.specs.system import ProgressCallback, Runner, System
+from mascot.swarm.leader_follower.result import LeaderFollowerResult
 from mascot.systems.path_nmpc.schema import SwarmPathScenario
 
 __all__ = ["SYSTEM"]
@@ -18,11 +18,11 @@ def _check(sc: SwarmPathScenario) -> None:
 
 
 def _simulate(sc: SwarmPathScenario, progress: ProgressCallback | None):
+    from mascot.swarm.leader_follower.metrics import leader_follower_metrics
     from mascot.systems.path_nmpc.build import build_swarm_mission
-    from mascot.systems.path_nmpc.metrics import swarm_metrics
 
     result = build_swarm_mission(sc).run(progress)
-    return result, swarm_metrics(result, transient_s=sc.metrics.transient_s)
+    return result, leader_follower_metrics(result, transient_s=sc.metrics.transient_s)
 
 
 def _plot(sc: SwarmPathScenario, result, folder: Path) -> None:
@@ -30,6 +30,12 @@ def _plot(sc: SwarmPathScenario, result, folder: Path) -> None:
     from mascot.systems.path_nmpc.plots import save_swarm_plots
 
     save_swarm_plots(result, folder, covered=covered_region(result))
+
+
+def _note(sc: SwarmPathScenario) -> str | None:
+    from mascot.swarm.leader_follower.wiring import lossy_channel_note
+
+    return lossy_channel_note(sc)
 
 
 SYSTEM = System(
@@ -41,13 +47,13 @@ SYSTEM = System(
         _simulate,
         _plot,
         lambda sc: sc.simulation.max_time_s,
-        read=SwarmResult.read,
-        animate=animate_swarm,
+        result=LeaderFollowerResult,
+        note=_note,
     ),
     studies={
         "ch4": (
             "mascot.systems.path_nmpc.study:CH4",
-            "Tables 4.2, 4.3, leader speed vs eta, safety",
+            "Tables 4.2, 4.3, leader speed vs eta, safety, loss",
         ),
         "ch4-backends": (
             "mascot.systems.path_nmpc.study:BACKENDS",

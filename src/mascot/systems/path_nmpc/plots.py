@@ -1,6 +1,6 @@
 """Figures of a ch. 4 mission (thesis Figs. 4.6.1-4.6.8).
 
-Every function takes a `SwarmResult` and returns a `matplotlib.figure.Figure` built without
+Every function takes a `LeaderFollowerResult` and returns a `matplotlib.figure.Figure` built without
 pyplot, so nothing here depends on a display, a backend or global figure state.
 Agent 0 is the leader and is drawn in blue and thicker.
 """
@@ -29,22 +29,23 @@ from mascot.plots.swarm import (
     _polygons,
     agent_colors,
     bandwidth_extent,
+    pairwise_planar_distances,
+    plot_min_distance,
+    runs_of,
+    shade_recovery,
 )
-from mascot.systems.path_nmpc.result import SwarmResult
+from mascot.swarm.leader_follower.result import LeaderFollowerResult
 
 __all__ = [
     "plot_altitude_error",
     "plot_coverage_2d",
     "plot_fov_snapshots",
-    "plot_min_distance",
     "plot_trajectories_3d",
     "plot_xy_coordinates",
-    "recovery_intervals",
     "save_swarm_plots",
 ]
 
 LEADER_PROJECTION_COLOR = "lightskyblue"
-RECOVERY_COLOR = "0.85"
 
 
 def _agent_label(i: int) -> str:
@@ -62,34 +63,6 @@ def _line_width(i: int) -> float:
     return 2.4 if i == 0 else 1.3
 
 
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    """Contiguous runs of True in a 1-D bool array, as (start, stop) indices, stop exclusive."""
-    padded = np.concatenate(([False], np.asarray(mask, dtype=bool), [False]))
-    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
-    return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True)]
-
-
-def recovery_intervals(result: SwarmResult) -> list[tuple[float, float]]:
-    """Time intervals (t0, t1) in s during which the swarm was in the recovery state.
-
-    `result.recovery[k]` holds over the step [t_k, t_k+1), so a run of recovery steps k0..k1
-    gives the interval (t_k0, t_k1+1).
-    """
-    return [(float(result.time[a]), float(result.time[b])) for a, b in _runs(result.recovery)]
-
-
-def _shade_recovery(ax: Axes, result: SwarmResult) -> None:
-    """Shade the recovery intervals of `result` on a time axis, labelled once for the legend."""
-    for j, (t0, t1) in enumerate(recovery_intervals(result)):
-        ax.axvspan(t0, t1, color=RECOVERY_COLOR, zorder=0, label="recovery" if j == 0 else None)
-
-
-def _pairwise_planar_distances(result: SwarmResult) -> np.ndarray:
-    """(T+1, N, N) m, planar (x, y) distances between every pair of agents at every sample."""
-    xy = result.positions[:, :, :2]
-    return np.linalg.norm(xy[:, :, None, :] - xy[:, None, :, :], axis=-1)
-
-
 def _ground_triangles(covered: BaseGeometry | None) -> list[np.ndarray]:
     """Triangles (3, 3) m tiling the covered area on the plane z = 0, holes excluded."""
     triangles = []
@@ -101,7 +74,9 @@ def _ground_triangles(covered: BaseGeometry | None) -> list[np.ndarray]:
     return triangles
 
 
-def plot_trajectories_3d(result: SwarmResult, covered: BaseGeometry | None = None) -> Figure:
+def plot_trajectories_3d(
+    result: LeaderFollowerResult, covered: BaseGeometry | None = None
+) -> Figure:
     """3-D trajectories with the path, the leader's ground projection and the covered area.
 
     Like Figs. 4.6.1-4.6.5: trajectories in m, initial positions as round markers, the reference
@@ -151,7 +126,7 @@ def plot_trajectories_3d(result: SwarmResult, covered: BaseGeometry | None = Non
     return fig
 
 
-def _plot_planar_trajectories(ax: Axes, result: SwarmResult) -> None:
+def _plot_planar_trajectories(ax: Axes, result: LeaderFollowerResult) -> None:
     """Draw the agents' (x, y) trajectories with round markers at their initial positions."""
     colors = agent_colors(result.n_agents)
     pos = result.positions
@@ -167,7 +142,7 @@ def _plot_planar_trajectories(ax: Axes, result: SwarmResult) -> None:
         ax.plot(pos[0, i, 0], pos[0, i, 1], "o", color=colors[i], markeredgecolor="k", zorder=4)
 
 
-def plot_coverage_2d(result: SwarmResult, covered: BaseGeometry | None = None) -> Figure:
+def plot_coverage_2d(result: LeaderFollowerResult, covered: BaseGeometry | None = None) -> Figure:
     """Top view: bandwidth map (kbit/s), covered area (gray), target area (outline), path
     (dashed) and trajectories."""
     fig = Figure(figsize=(9.0, 6.5), layout="constrained")
@@ -201,14 +176,14 @@ def plot_coverage_2d(result: SwarmResult, covered: BaseGeometry | None = None) -
     return fig
 
 
-def plot_altitude_error(result: SwarmResult) -> Figure:
+def plot_altitude_error(result: LeaderFollowerResult) -> Figure:
     """Altitude tracking error z_i - z_ref_i (m) vs time (Fig. 4.6.6), and z_i with z_ref_i."""
     fig = Figure(figsize=(9.0, 6.5), layout="constrained")
     ax_err, ax_z = fig.subplots(2, 1, sharex=True)
     colors = agent_colors(result.n_agents)
     z = result.positions[:, :, 2]
     for ax in (ax_err, ax_z):
-        _shade_recovery(ax, result)
+        shade_recovery(ax, result)
     for i in range(result.n_agents):
         ax_err.plot(
             result.time,
@@ -238,13 +213,13 @@ def plot_altitude_error(result: SwarmResult) -> Figure:
     return fig
 
 
-def plot_xy_coordinates(result: SwarmResult) -> Figure:
+def plot_xy_coordinates(result: LeaderFollowerResult) -> Figure:
     """x_i(t) and y_i(t) in m of all agents, recovery intervals shaded gray (Fig. 4.6.7)."""
     fig = Figure(figsize=(9.0, 6.5), layout="constrained")
     axes = fig.subplots(2, 1, sharex=True)
     colors = agent_colors(result.n_agents)
     for dim, (ax, name) in enumerate(zip(axes, ("x", "y"), strict=True)):
-        _shade_recovery(ax, result)
+        shade_recovery(ax, result)
         for i in range(result.n_agents):
             ax.plot(
                 result.time,
@@ -261,7 +236,7 @@ def plot_xy_coordinates(result: SwarmResult) -> Figure:
     return fig
 
 
-def _snapshot_samples(result: SwarmResult) -> tuple[int, int | None]:
+def _snapshot_samples(result: LeaderFollowerResult) -> tuple[int, int | None]:
     """Sample indices (tracking, recovery) for the FoV snapshot figure.
 
     Tracking: the midpoint of the longest tracking run (the latest of equally long ones, to stay
@@ -269,18 +244,18 @@ def _snapshot_samples(result: SwarmResult) -> tuple[int, int | None]:
     Recovery: within the longest recovery run, the sample where the swarm is most spread
     (largest planar distance between two agents); None if the swarm never recovered.
     """
-    tracking_runs = _runs(~np.asarray(result.recovery, dtype=bool))
+    tracking_runs = runs_of(~np.asarray(result.recovery, dtype=bool))
     start, stop = max(tracking_runs, key=lambda run: (run[1] - run[0], run[0]), default=(0, 1))
     tracking = (start + stop - 1) // 2
-    recovery_runs = _runs(result.recovery)
+    recovery_runs = runs_of(result.recovery)
     if not recovery_runs:
         return tracking, None
     start, stop = max(recovery_runs, key=lambda run: run[1] - run[0])
-    spread = _pairwise_planar_distances(result)[start:stop].max(axis=(1, 2))
+    spread = pairwise_planar_distances(result)[start:stop].max(axis=(1, 2))
     return tracking, start + int(np.argmax(spread))
 
 
-def _draw_footprints(ax: Axes, result: SwarmResult, k: int, linestyle: str) -> None:
+def _draw_footprints(ax: Axes, result: LeaderFollowerResult, k: int, linestyle: str) -> None:
     """Draw the square FoV of every agent at sample k, with a dot at each centre."""
     colors = agent_colors(result.n_agents)
     for i in range(result.n_agents):
@@ -299,7 +274,9 @@ def _draw_footprints(ax: Axes, result: SwarmResult, k: int, linestyle: str) -> N
         ax.plot(x, y, "o", color=colors[i], markersize=3)
 
 
-def _footprint_view(result: SwarmResult, samples: list[int]) -> tuple[np.ndarray, np.ndarray]:
+def _footprint_view(
+    result: LeaderFollowerResult, samples: list[int]
+) -> tuple[np.ndarray, np.ndarray]:
     """(xlim, ylim) in m enclosing every footprint at the given samples, plus an 8 % margin."""
     centres = result.positions[samples, :, :2].reshape(-1, 2)
     half = result.half_sides[samples].reshape(-1, 1)
@@ -308,7 +285,7 @@ def _footprint_view(result: SwarmResult, samples: list[int]) -> tuple[np.ndarray
     return np.array([lo[0] - pad, hi[0] + pad]), np.array([lo[1] - pad, hi[1] + pad])
 
 
-def plot_fov_snapshots(result: SwarmResult) -> Figure:
+def plot_fov_snapshots(result: LeaderFollowerResult) -> Figure:
     """FoV squares (m) at a tracking instant (solid) and a recovery instant (dashed), Fig. 4.6.8."""
     tracking, recovery = _snapshot_samples(result)
     samples = [tracking] if recovery is None else [tracking, recovery]
@@ -341,38 +318,8 @@ def plot_fov_snapshots(result: SwarmResult) -> Figure:
     return fig
 
 
-def plot_min_distance(result: SwarmResult) -> Figure:
-    """Minimum planar distance (m) between any two agents vs time, against 2 R_safe."""
-    fig = Figure(figsize=(9.0, 4.5), layout="constrained")
-    ax = fig.add_subplot()
-    _shade_recovery(ax, result)
-    distances = _pairwise_planar_distances(result)
-    n = result.n_agents
-    if n > 1:
-        off_diagonal = distances[:, ~np.eye(n, dtype=bool)]
-        ax.plot(
-            result.time,
-            off_diagonal.min(axis=1),
-            color="k",
-            linewidth=1.2,
-            label="min. pairwise distance",
-        )
-    ax.axhline(
-        2 * result.r_safe_m,
-        color="tab:red",
-        linestyle="--",
-        label=f"$2 R_{{safe}}$ = {2 * result.r_safe_m:g} m",
-    )
-    ax.set(xlabel="time [s]", ylabel="planar distance [m]", xlim=(result.time[0], result.time[-1]))
-    ax.set_ylim(bottom=0.0)
-    ax.grid(alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
-    ax.set_title("Minimum distance between agents" + ("" if n > 1 else " (single agent)"))
-    return fig
-
-
 def save_swarm_plots(
-    result: SwarmResult, out_dir: str | Path, covered: BaseGeometry | None = None
+    result: LeaderFollowerResult, out_dir: str | Path, covered: BaseGeometry | None = None
 ) -> list[Path]:
     """Write the six swarm figures as PNGs (dpi 130) into `out_dir`; return their paths."""
     out = Path(out_dir)

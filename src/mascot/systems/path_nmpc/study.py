@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from mascot.apps.reproduce import Reproduction, Run, over_seeds
+from mascot.specs.study import Reproduction, Run, over_seeds
 
 __all__ = ["BACKENDS", "CH4", "ch4_runs", "ch4_summary", "render_ch4"]
 

@@ -68,7 +68,7 @@ class RunSpec:
     def sha256(self) -> str:
         """Hash of the resolved scenario as TOML (what `scenario.resolved.toml` holds) and of
         the data files' contents: equal hashes, same run. Without data files it equals
-        `mascot.apps.pipeline.scenario_sha256` of the scenario."""
+        `mascot.run.pipeline.scenario_sha256` of the scenario."""
         digest = hashlib.sha256(tomli_w.dumps(self.scenario).encode())
         for key in sorted(self.data_files):
             digest.update(f"\0{key}\0{self.data_files[key]}".encode())

@@ -30,12 +30,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import tomli_w
 
-from mascot.apps.folders import write_marker
 from mascot.errors import ConfigError
-from mascot.scenarios.loading import apply_overrides, parse_scenario, read_toml
-from mascot.studies import engine
-from mascot.studies.engine import Tally, check_study_folder, open_study_folder, write_atomic
-from mascot.studies.plan import RunSpec
+from mascot.run import engine
+from mascot.run.engine import Tally, check_study_folder, open_study_folder, write_atomic
+from mascot.run.folders import write_marker
+from mascot.run.scenarios import parse_scenario
+from mascot.scenarios.loading import apply_overrides, read_toml
+from mascot.specs.plan import RunSpec
 from mascot.systems.online_planner.schema import OnlineCoverageScenario
 from mascot.systems.online_planner.sensitivity import PANELS, panel_values, plot_sensitivity
 from mascot.systems.online_planner.tuning import (
@@ -91,7 +92,7 @@ class OnlineInput:
 def load_online_scenario(path: Path, overrides: list[str] | None, command: str) -> OnlineInput:
     """Read, override, validate and check a scenario; ConfigError unless it is a ch. 5
     (online_planner) one."""
-    from mascot.apps.pipeline import runner_for
+    from mascot.run.registry import runner_for
 
     path = Path(path)
     data = apply_overrides(read_toml(path), list(overrides or []))
@@ -541,7 +542,7 @@ def _plan_sensitivity(
 ) -> tuple[list[RunSpec], list[float], str]:
     """One spec per value (labels v0, v1, ...) and, unless the scenario's own value is one of
     them, one of the scenario as it is ("scenario"); the scenario's values and its label."""
-    from mascot.apps.pipeline import runner_for
+    from mascot.run.registry import runner_for
 
     # Both keys of the section: one alone would reset the other to the class default.
     ts = inp.scenario.simulation.ts_s

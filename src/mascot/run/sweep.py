@@ -3,7 +3,7 @@
 A sweep file (`kind = "sweep"`, `scenarios.sweep_schema`) names a base scenario, a `[vary]`
 table (the product of its value lists is the set of points), `seeds` runs per point and
 fixed `[set]` overrides. Every run is planned and validated before the first one starts;
-the plan then goes through the study engine (`mascot.studies`), so a sweep resumes, records
+the plan then goes through the study engine (`mascot.run.engine`), so a sweep resumes, records
 failures, and runs on local processes or a Dask cluster alike.
 
 Every point uses the same child seeds, spawned from `SeedSequence(seed)`: points differ only
@@ -22,13 +22,14 @@ from pathlib import Path
 from typing import Any
 
 from mascot.errors import ConfigError
-from mascot.scenarios.loading import apply_overrides, parse_scenario, read_toml, validate
-from mascot.scenarios.registry import named_scenarios
+from mascot.run.aggregate import PointStats, aggregate, csv_text, flatten
+from mascot.run.engine import Tally, run_plan, write_atomic
+from mascot.run.scenarios import parse_scenario
+from mascot.scenarios.files import named_scenarios
+from mascot.scenarios.loading import apply_overrides, read_toml, validate
 from mascot.scenarios.sweep_schema import SweepFile
 from mascot.seeds import child_seeds
-from mascot.studies.aggregate import PointStats, aggregate, csv_text, flatten
-from mascot.studies.engine import Tally, run_plan, write_atomic
-from mascot.studies.plan import RunSpec, product_points
+from mascot.specs.plan import RunSpec, product_points
 
 __all__ = ["Sweep", "SweepResult", "is_sweep", "load_sweep", "point_name", "run_sweep"]
 
@@ -106,7 +107,7 @@ def load_sweep(path: str | Path, overrides: list[str] | None = None) -> Sweep:
     `overrides` (--set) apply to every run, after the file's `[set]`; they may not name a
     varied key.
     """
-    from mascot.apps.pipeline import runner_for
+    from mascot.run.registry import runner_for
 
     path = Path(path)
     data = read_toml(path, "sweep file")

@@ -1,11 +1,11 @@
 """`mascot reproduce <study>`: run a study's missions and write its report beside the thesis.
 
-A study (`Reproduction`) is a plan (a list of runs, each a shipped scenario plus overrides), a
-summary of the runs' metrics (a JSON-able dict, with any figures drawn into the output folder)
-and markdown blocks rendered from that summary alone. The runs go through the study engine
-(`mascot.studies`): local processes or a Dask cluster, one record per run in runs/<label>/,
-and a run whose metrics already exist for the same resolved scenario is not run again (an
-interrupted study resumes where it stopped).
+A study (`mascot.specs.study.Reproduction`) is a plan (a list of runs, each a shipped
+scenario plus overrides), a summary of the runs' metrics (a JSON-able dict, with any figures
+drawn into the output folder) and markdown blocks rendered from that summary alone. The runs
+go through the study engine (`mascot.run.engine`): local processes or a Dask cluster, one
+record per run in runs/<label>/, and a run whose metrics already exist for the same resolved
+scenario is not run again (an interrupted study resumes where it stopped).
 
 A run that fails is recorded (runs/<label>/error.json) and the other runs go on. A study
 with a failed run is not summarised: its tables compare every case with the thesis, and a
@@ -26,28 +26,23 @@ import os
 import re
 import shutil
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 from mascot.errors import ConfigError
-from mascot.scenarios.registry import EXPERIMENTS_DIR
-from mascot.studies.engine import Tally, check_study_folder, run_plan, write_atomic
-from mascot.studies.executors import open_executor
-from mascot.studies.plan import RunSpec
+from mascot.run.engine import Tally, check_study_folder, run_plan, write_atomic
+from mascot.run.executors import open_executor
+from mascot.run.registry import load_study, runner_for
+from mascot.run.scenarios import load_scenario
+from mascot.scenarios.files import EXPERIMENTS_DIR
+from mascot.specs.plan import RunSpec
+from mascot.specs.study import Reproduction, Run
 
 __all__ = [
-    "Reproduction",
-    "Run",
     "StudyIncomplete",
     "doc_blocks",
-    "over_seeds",
     "reproduce_study",
-    "seed_runs",
-    "stat",
+    "run_spec",
     "update_doc_blocks",
-    "write_atomic",
 ]
 
 _BLOCK = re.compile(
@@ -57,28 +52,12 @@ _BLOCK = re.compile(
 )
 
 
-@dataclass(frozen=True)
-class Run:
-    """One mission of a study: a shipped scenario, overrides, and whether to keep its plots."""
-
-    label: str
-    scenario: str  # file stem in experiments/
-    overrides: tuple[str, ...] = ()
-    keep_folder: bool = False  # write the full run folder (trace + plots), not only metrics
-
-    def load(self):
-        from mascot.scenarios.loading import load_scenario
-
-        return load_scenario(EXPERIMENTS_DIR / f"{self.scenario}.toml", list(self.overrides))
-
-    def spec(self) -> RunSpec:
-        """The run as the engine takes it: the resolved scenario, checked as `mascot run`
-        checks it before it starts."""
-        from mascot.apps.pipeline import runner_for
-
-        sc = self.load()
-        runner_for(sc).check(sc)
-        return RunSpec.from_scenario(self.label, sc, keep_folder=self.keep_folder)
+def run_spec(run: Run) -> RunSpec:
+    """A study's run as the engine takes it: the resolved scenario, checked as `mascot run`
+    checks it before it starts."""
+    sc = load_scenario(EXPERIMENTS_DIR / f"{run.scenario}.toml", list(run.overrides))
+    runner_for(sc).check(sc)
+    return RunSpec.from_scenario(run.label, sc, keep_folder=run.keep_folder)
 
 
 class StudyIncomplete(Exception):
@@ -88,39 +67,6 @@ class StudyIncomplete(Exception):
         super().__init__(f"{len(failures)} of {runs} runs failed (listed in {report})")
         self.report = report
         self.failures = failures
-
-
-@dataclass(frozen=True)
-class Reproduction:
-    """A study: its runs, the summary of their metrics, and the blocks rendered from it."""
-
-    title: str
-    runs: Callable[..., list[Run]]  # runs(quick=bool)
-    # summarise(results by label, output folder) -> JSON-able dict; may draw figures there
-    summarise: Callable[[dict[str, dict], Path], dict]
-    render: Callable[[dict], dict[str, str]]  # block name -> markdown, from the summary alone
-    figures: tuple[str, ...] = ()  # PNG files `summarise` writes, linked from report.md
-    # With --docs, these files of the study folder are copied to docs/img under these names.
-    docs_figures: dict[str, str] = field(default_factory=dict)
-
-
-def seed_runs(results: dict[str, dict], prefix: str) -> list[dict]:
-    """The metrics of every run labelled `<prefix>_seed<k>`, in order of k."""
-    labels = sorted((k for k in results if k.rsplit("_seed", 1)[0] == prefix),
-                    key=lambda k: int(k.rsplit("seed", 1)[1]))  # fmt: skip
-    return [results[k] for k in labels]
-
-
-def over_seeds(results: dict[str, dict], prefix: str, key: str) -> list:
-    """`key` of every run labelled `<prefix>_seed<k>`, in order of k."""
-    return [m[key] for m in seed_runs(results, prefix)]
-
-
-def stat(values: list[float], digits: int = 2) -> str:
-    """ "mean ± sample std" of values (just the mean for one value)."""
-    a = np.asarray(values, dtype=float)
-    mean = f"{a.mean():.{digits}f}"
-    return mean if len(a) == 1 else f"{mean} ± {a.std(ddof=1):.{digits}f}"
 
 
 def doc_blocks(text: str) -> list[tuple[str, str, str]]:
@@ -182,14 +128,12 @@ def reproduce_study(
     fails, the others still run; then the report lists the failures and StudyIncomplete
     is raised (nothing is written into `docs`).
     """
-    from mascot.apps.studies import load_study
-
     plan = load_study(name)
     with open_executor(engine, jobs=jobs, address=address) as executor:
         specs = []
         for run in runs:
             try:
-                specs.append(run.spec())
+                specs.append(run_spec(run))
             except ConfigError as err:
                 raise ConfigError(f"study {name}, run {run.label}: {err}") from None
         check_study_folder(out_dir, "reproduction", specs, overwrite=overwrite)

@@ -1,7 +1,8 @@
 """The ch. 5 leader's reference: the online coverage planner (`planners.online_coverage`).
 
-The agents are the ch. 4 ones (`systems.path_nmpc.agents`): the leader takes its reference
-from a `LeaderReference`, here the planner, which works from the footprints the swarm reports.
+The agents are the leader-follower ones (`swarm.leader_follower.agents`): the leader takes its
+reference from a `LeaderReference`, here the planner, which works from the footprints the swarm
+reports.
 Every sample the leader knows each agent's position and altitude from its `StateMsg`, hence
 its footprint (Eq. (4.8)); the planner adds them to its raster of the covered area and, in the
 tracking state, decides the step d of the reference (Algorithm 1). The NMPC's reference over

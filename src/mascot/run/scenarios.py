@@ -1,42 +1,33 @@
-"""What a scenario file can describe (its `kind` and `strategy`), and the named scenarios.
+"""Scenario files as `mascot run` reads them: the model a file's `kind` and `strategy` select
+(from the systems of `mascot.run.registry`), then validated with its overrides.
 
-`mascot run` dispatches on `kind` and, for swarms, `strategy`: the keys of the systems in
-`systems.registry.SYSTEMS`.
+Reading TOML, `--set` overrides and validating against a given model are
+`mascot.scenarios.loading`; this adds the dispatch over every system.
 """
 
 from __future__ import annotations
 
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 from pydantic import BaseModel
 
 from mascot.errors import ConfigError
-from mascot.systems.registry import SYSTEMS
+from mascot.run.registry import SCENARIO_MODELS
+from mascot.scenarios.loading import apply_overrides, read_toml, validate
 
 __all__ = [
     "DEFAULT_STRATEGY",
-    "EXPERIMENTS_DIR",
     "FILE_COMMANDS",
-    "SCENARIO_MODELS",
-    "find_scenario",
-    "named_scenarios",
+    "load_scenario",
+    "parse_scenario",
     "scenario_model",
 ]
 
-# (kind, strategy) -> model; strategy None for kinds that have a single one.
-SCENARIO_MODELS: dict[tuple[str, str | None], type[BaseModel]] = {
-    system.key: system.schema for system in SYSTEMS
-}
 # Files that are not one scenario, and the command that runs them.
 FILE_COMMANDS: dict[str, str] = {"comparison": "compare", "sweep": "sweep"}
 # The strategy a file of a kind with several strategies gets when it names none.
 DEFAULT_STRATEGY: dict[str, str] = {"swarm": "predefined_path"}
-
-# The shipped scenario files are package data (`experiments/` at the repository root links here),
-# so they are found the same way from an editable and from a normal install.
-EXPERIMENTS_DIR = Path(str(resources.files("mascot") / "experiments"))
 
 
 def scenario_model(data: dict[str, Any]) -> type[BaseModel]:
@@ -64,22 +55,16 @@ def scenario_model(data: dict[str, Any]) -> type[BaseModel]:
     return SCENARIO_MODELS[(kind, strategy)]
 
 
-def named_scenarios(directory: Path = EXPERIMENTS_DIR) -> dict[str, Path]:
-    """Scenario files shipped in experiments/, by name (file stem)."""
-    return {p.stem: p for p in sorted(directory.glob("*.toml"))}
+def parse_scenario(data: dict[str, Any], *, base_dir: Path | None = None) -> BaseModel:
+    """Validate a scenario dictionary into the model its `kind`/`strategy` select.
+
+    `base_dir` is the folder relative data-file paths in the scenario are resolved against.
+    """
+    return validate(scenario_model(data), data, base_dir=base_dir)
 
 
-def find_scenario(name_or_path: str | Path) -> Path:
-    """The file a command-line scenario argument means: an existing path, else the shipped
-    scenario of that name (`mascot list`); a path that does not exist is returned as given
-    (reading it reports it missing)."""
-    path = Path(name_or_path)
-    if path.exists() or path.suffix == ".toml" or len(path.parts) > 1:
-        return path
-    shipped = named_scenarios()
-    if str(name_or_path) in shipped:
-        return shipped[str(name_or_path)]
-    raise ConfigError(
-        f"scenario {str(name_or_path)!r}: no such file and no shipped scenario of that name "
-        f"(`mascot list` shows them)"
-    )
+def load_scenario(path: str | Path, overrides: list[str] | None = None) -> BaseModel:
+    """Read, override and validate a TOML scenario file."""
+    path = Path(path)
+    data = read_toml(path)
+    return parse_scenario(apply_overrides(data, overrides or []), base_dir=path.parent)

@@ -1,9 +1,12 @@
-"""The agents of the ch. 4 swarm: a leader on a predefined path and its followers.
+"""The agents of the leader-follower NMPC swarm (ch. 4, and ch. 5 with another reference): a
+leader that tracks its reference and decides the swarm state, and its followers.
 
 Each agent owns its NMPC (`controllers.coverage_nmpc`, Eqs. (4.2)-(4.18)), its safety filter
-and, for the leader, its progress along the path. It knows the swarm's configuration (how many
-agents, its actuation-graph neighbours, the weights, the path) but nobody's state: that comes
-in messages. A control step takes four exchange rounds:
+and, for the leader, where its reference comes from (a `LeaderReference`: a point along a
+predefined path in ch. 4, the online coverage planner in ch. 5). It knows the swarm's
+configuration (how many agents, its actuation-graph neighbours, the weights, where every agent
+takes off) but nobody's state: that comes in messages. A control step takes four exchange
+rounds (`schedule`):
 
 0. every agent broadcasts its measured state (position, last input) and the plan it made at
    the previous sample (`StateMsg`, `PlanMsg`);
@@ -13,52 +16,55 @@ in messages. A control step takes four exchange rounds:
    reports, broadcasts it (`SwarmStateMsg`), solves its NMPC and commands;
 3. each follower solves its NMPC with the others' plans and the swarm state, and commands.
 
-Every agent filters its command against the others' broadcast states (the safety filter
-needs their position and last input of this sample), then plans its next broadcast.
-With the ideal transport this is the synchronous scheme of Sec. 4.4 exactly: the other
-agents' predictions are a sample old, the state decision is the one a central supervisor
-would take from the true positions.
+Every agent filters its command against the others' states (the safety filter needs their
+position and last input of this sample), then plans its next broadcast. With the ideal
+transport this is the synchronous scheme of Sec. 4.4 exactly: the other agents' predictions are
+a sample old, the state decision is the one a central supervisor would take from the true
+positions.
+
+An agent decides with whatever has arrived (the newest message of each kind from each agent,
+by stamp; duplicates change nothing):
+
+- a state not heard this step: the last one, dead-reckoned at its last input over the steps
+  since (never heard: the agent's take-off position, at rest). The safety filter's guarantee
+  (4.5) assumes exact states from everyone, so it lapses while a state is stale: the agent
+  reports how many it used (`stale_states`), and the metrics say whether any decision was
+  made on one;
+- a plan not heard this step: the last one, shifted on and padded by holding its last row,
+  as (6.14) (never heard: the agent's estimated position, held over the horizon);
+- a risk report (leader) not heard this step: that follower's last one (never: no risk);
+- the swarm state (followers) not heard this step: the last one (never: tracking).
 """
 
 from __future__ import annotations
 
 import time
-from typing import NamedTuple, Protocol
+from typing import Protocol
 
 import numpy as np
 
 from mascot.controllers.coverage_nmpc import CoverageNmpc
 from mascot.controllers.safety_filter import SafetyFilter
-from mascot.environment.bandwidth import reference_altitude
 from mascot.metrics.formation import detachment_ratios
-from mascot.planners.paths import ArcLengthPath
-from mascot.runtime.agent import Post, StepOutput
+from mascot.runtime.agent import Post, Schedule, StepContext, StepOutput
 from mascot.runtime.messages import Message
 from mascot.runtime.records import PlanMsg, RiskMsg, StateMsg, SwarmStateMsg
+from mascot.swarm.altitude import AltitudeMap
+from mascot.swarm.sensing import Measurement
 
-__all__ = [
-    "CoverageAgent",
-    "FollowerAgent",
-    "LeaderAgent",
-    "LeaderReference",
-    "Measurement",
-    "PathReference",
-]
+__all__ = ["CoverageAgent", "FollowerAgent", "LeaderAgent", "LeaderReference"]
 
 _WAIT = StepOutput(None, [], {})
-
-
-class Measurement(NamedTuple):
-    """What an agent's sensors give it each sample: its position (3,) m (GNSS + altimeter)
-    and the bandwidth (kbit/s) of the link at that position."""
-
-    position: np.ndarray
-    bandwidth: float
+_BROADCAST = frozenset({StateMsg, PlanMsg})
+_NOTHING: frozenset = frozenset()
 
 
 class CoverageAgent:
-    """What leader and followers share: measuring, the broadcast of state and plan, the
-    safety filter, and the bookkeeping of the others' last messages."""
+    """What leader and followers share: the broadcast of state and plan, the safety filter,
+    the bookkeeping of the others' newest messages and the estimates built from them.
+
+    start: (N, 3) m, where every agent takes off (part of the mission's configuration).
+    """
 
     def __init__(
         self,
@@ -67,61 +73,79 @@ class CoverageAgent:
         controller: CoverageNmpc,
         weights: dict[str, np.ndarray],
         *,
-        b_range: tuple[float, float],
-        z_range: tuple[float, float],
+        altitude: AltitudeMap,
         safety: SafetyFilter | None,
+        start: np.ndarray,
     ) -> None:
         self.index = index
         self.n_agents = n_agents
         self.controller = controller
         self.weights = weights  # "tracking"/"recovery" -> this role's weight vector
-        self.b_range = b_range
-        self.z_range = z_range
+        self.altitude = altitude
         self.safety = safety
+        self.start = np.array(start, dtype=float)
         self.others = np.array([j for j in range(n_agents) if j != index], dtype=int)
+        lim = controller.limits
+        box = np.array([lim.uxy_max, lim.uxy_max, lim.uz_max])
+        self.bounds = (-box, box)  # the input box (4.6)
 
     def reset(self, seed: int) -> None:
         self.controller.reset()
         self.recovery = False
+        self._recovery_stamp = -1
         self._u_last = np.zeros(3)  # agents start at rest
         self._plan: np.ndarray | None = None  # (Np+1, 3), made at the previous sample
-        # The others' last broadcast states (row = agent) and plans.
-        self._pos = np.zeros((self.n_agents, 3))
+        # The others' newest broadcast states (row = agent) and plans.
+        self._pos = self.start.copy()
         self._vel = np.zeros((self.n_agents, 3))
-        self._heard = np.zeros(self.n_agents, dtype=bool)
+        self._stamp = np.full(self.n_agents, -1)  # step of each agent's newest state, -1 never
         self._plans: dict[int, PlanMsg] = {}
-        self._t: float | None = None
-        self._round = 0
 
     # --------------------------------------------------------------------- helpers
-    def _next_round(self, t: float) -> int:
-        """Index of this call within the control step at time t."""
-        if t != self._t:
-            self._t, self._round = t, 0
-        else:
-            self._round += 1
-        return self._round
-
     def _read(self, inbox: list[Message]) -> None:
         for m in inbox:
+            j = m.sender
             if isinstance(m, StateMsg):
-                self._pos[m.sender] = m.position
-                self._vel[m.sender] = m.velocity
-                self._heard[m.sender] = True
+                if m.stamp >= self._stamp[j]:
+                    self._pos[j] = m.position
+                    self._vel[j] = m.velocity
+                    self._stamp[j] = m.stamp
             elif isinstance(m, PlanMsg):
-                self._plans[m.sender] = m
+                if j not in self._plans or m.stamp >= self._plans[j].stamp:
+                    self._plans[j] = m
             elif isinstance(m, SwarmStateMsg):
-                self.recovery = m.recovery
+                if m.stamp >= self._recovery_stamp:
+                    self.recovery, self._recovery_stamp = m.recovery, m.stamp
             else:
                 self._receive(m)
 
     def _receive(self, m: Message) -> None:
         raise TypeError(f"agent {self.index} got an unexpected {type(m).__name__}")
 
+    def _heard(self) -> np.ndarray:
+        """(N,) bool, agents whose state has ever reached this one."""
+        return self._stamp >= 0
+
+    def _estimate(self, k: int) -> tuple[np.ndarray, np.ndarray, int]:
+        """(positions (N, 3) m, last inputs (N, 3) m/s) of every agent as this one knows them
+        at step k, and how many of the others' are stale (not sent at k): a stale state is
+        dead-reckoned at its last input (module docstring)."""
+        stale = self._stamp[self.others] < k
+        if not stale.any():
+            return self._pos, self._vel, 0
+        pos = self._pos.copy()
+        rows = self.others[stale]
+        age = (k - np.maximum(self._stamp[rows], 0))[:, None]
+        heard = (self._stamp[rows] >= 0)[:, None]
+        pos[rows] += np.where(heard, age * self.controller.ts * self._vel[rows], 0.0)
+        return pos, self._vel, int(stale.sum())
+
     def _broadcast(self, k: int, position: np.ndarray) -> list[Post]:
         plan = self._plan
         if plan is None:  # before it has planned, an agent's prediction is "stay where I am"
             plan = np.repeat(position[None], self.controller.n_p + 1, axis=0)
+        self._pos[self.index], self._vel[self.index] = position, self._u_last
+        self._stamp[self.index] = k
         return [
             Post(StateMsg(self.index, k, position, self._u_last)),
             Post(PlanMsg(self.index, k, plan)),
@@ -133,17 +157,16 @@ class CoverageAgent:
         t0 = time.perf_counter()
         u, ok = ctrl.compute(p)
         solve_ms = (time.perf_counter() - t0) * 1e3
-        active = False
+        active, stale = False, 0
         if self.safety is not None:
-            if not self._heard[self.others].all():
-                raise RuntimeError(f"agent {self.index} has not heard every other agent's state")
+            pos, vel, stale = self._estimate(k)
             u = u.copy()
             u[:2], active = self.safety.filter(
                 m.position[:2],
                 self._u_last[:2],
                 u[:2],
-                self._pos[self.others, :2],
-                self._vel[self.others, :2],
+                pos[self.others, :2],
+                vel[self.others, :2],
             )
         u = self._saturate(u)
         ctrl.applied(u)  # the next solve's J_du (and (4.7)) start from what was applied
@@ -154,6 +177,7 @@ class CoverageAgent:
             solve_ms=solve_ms,
             solver_failed=not ok,
             safety_active=active,
+            stale_states=stale,
             recovery=self.recovery,
         )
         return StepOutput(u, [], info)
@@ -163,17 +187,10 @@ class CoverageAgent:
         applied input, as an actuator saturates: the QP meets them only to its tolerance
         (up to 1e-9 m/s above the bound was measured), the plant must meet them exactly."""
         lim = self.controller.limits
-        box = np.array([lim.uxy_max, lim.uxy_max, lim.uz_max])
+        box = self.bounds[1]
         lo = np.maximum(-box, self._u_last - lim.du_max)
         hi = np.minimum(box, self._u_last + lim.du_max)
         return np.minimum(np.maximum(u, lo), hi)
-
-    def _z_ref(self, bandwidth: float) -> float:
-        b_min, b_max = self.b_range
-        z_min, z_max = self.z_range
-        return float(
-            reference_altitude(bandwidth, b_min=b_min, b_max=b_max, z_min=z_min, z_max=z_max)
-        )
 
 
 class LeaderReference(Protocol):
@@ -185,37 +202,17 @@ class LeaderReference(Protocol):
 
     def horizon(self, k: int, swarm: np.ndarray, recovery: bool) -> np.ndarray:
         """X-bar(t+1..t+Np), (Np, 2) m, from the swarm's positions (N, 3) m as the leader
-        knows them (its own measured, the others' broadcast this sample)."""
+        knows them (its own measured, the others' newest broadcast)."""
 
     def advance(self, recovery: bool) -> dict:
         """Move on after the sample (held in recovery); the trace's info, with "done" (the
         mission is complete)."""
 
 
-class PathReference:
-    """The ch. 4 reference: a point advancing at `speed` m/s along a predefined path."""
-
-    def __init__(self, path: ArcLengthPath, speed: float, ts: float, n_p: int) -> None:
-        self.path = path
-        self.speed = speed
-        self.ts = ts
-        self.n_p = n_p
-
-    def reset(self) -> None:
-        self.sigma = 0.0  # m, arc length of the leader's reference on the path
-
-    def horizon(self, k: int, swarm: np.ndarray, recovery: bool) -> np.ndarray:
-        return self.path.point(self.sigma + self.speed * self.ts * np.arange(1, self.n_p + 1))
-
-    def advance(self, recovery: bool) -> dict:
-        if not recovery:  # the leader holds its path progress in recovery (J_1,S)
-            self.sigma = min(self.sigma + self.speed * self.ts, self.path.length)
-        at_end = self.sigma >= self.path.length
-        return {"path_point": self.path.point(self.sigma), "at_end": at_end}
-
-
 class LeaderAgent(CoverageAgent):
     """Agent 0: tracks its reference (J_1,T (4.9)) and decides the swarm state."""
+
+    SCHEDULE: Schedule = (_BROADCAST, _NOTHING, frozenset({SwarmStateMsg}))
 
     def __init__(
         self,
@@ -238,12 +235,17 @@ class LeaderAgent(CoverageAgent):
     def reset(self, seed: int) -> None:
         super().reset(seed)
         self.reference.reset()
-        self._risks: list[float] = []
+        self._risk = np.zeros(self.n_agents)  # each follower's newest reported ratio
+        self._risk_stamp = np.full(self.n_agents, -1)
         self._caught_up = 0  # samples in recovery with every ratio at most enter_ratio
+
+    def schedule(self, k: int) -> Schedule:
+        return self.SCHEDULE
 
     def _receive(self, m: Message) -> None:
         if isinstance(m, RiskMsg):
-            self._risks.append(m.ratio)
+            if m.stamp >= self._risk_stamp[m.sender]:
+                self._risk[m.sender], self._risk_stamp[m.sender] = m.ratio, m.stamp
         else:
             super()._receive(m)
 
@@ -258,20 +260,19 @@ class LeaderAgent(CoverageAgent):
             return False
         return worst >= self.exit_ratio
 
-    def step(self, t: float, measurement: Measurement, inbox: list[Message]) -> StepOutput:
-        r = self._next_round(t)
-        k = int(round(t / self.controller.ts))
+    def step(self, ctx: StepContext, measurement: Measurement, inbox: list[Message]) -> StepOutput:
+        k = ctx.k
         self._read(inbox)
-        if r == 0:
-            self._risks = []
+        if ctx.round == 0:
             return StepOutput(None, self._broadcast(k, measurement.position), {})
-        if r == 1:
+        if ctx.round == 1:
             return _WAIT
-        self.recovery = self._swarm_state(max(self._risks, default=0.0))
+        self.recovery = self._swarm_state(float(self._risk.max()))
+        self._recovery_stamp = k
         state = "recovery" if self.recovery else "tracking"
-        self._pos[0] = measurement.position
-        ref = self.reference.horizon(k, self._pos, self.recovery)
-        z_ref = self._z_ref(measurement.bandwidth)
+        swarm, _, _ = self._estimate(k)
+        ref = self.reference.horizon(k, swarm, self.recovery)
+        z_ref = self.altitude(measurement.bandwidth)
         ctrl = self.controller
         p = ctrl.parameters(measurement.position, z_ref, self.weights[state], path_ref=ref)
         out = self._decide(k, measurement, p, z_ref, {})
@@ -282,6 +283,8 @@ class LeaderAgent(CoverageAgent):
 class FollowerAgent(CoverageAgent):
     """Agent i > 0: keeps its footprint overlapping the leader's and its actuation-graph
     neighbours' (J_i,T (4.10), J_i,S (4.17)) and away from every other agent (4.5)."""
+
+    SCHEDULE: Schedule = (_BROADCAST, frozenset({RiskMsg}), _NOTHING, _NOTHING)
 
     def __init__(
         self,
@@ -300,23 +303,32 @@ class FollowerAgent(CoverageAgent):
         self.tan_half = tan_half
         self._edges = np.array([sorted((index, j)) for j in self.neighbours], dtype=int)
 
-    def _risk(self, position: np.ndarray) -> float:
-        """Worst rho_ij over the neighbours heard from (`metrics.formation.detachment_ratios`)."""
-        heard = self._heard[self.neighbours]
+    def schedule(self, k: int) -> Schedule:
+        return self.SCHEDULE
+
+    def _risk(self, k: int) -> float:
+        """Worst rho_ij over the neighbours heard from (`metrics.formation.detachment_ratios`),
+        on the states as this agent knows them at step k."""
+        heard = self._heard()[self.neighbours]
         if not heard.any():
             return 0.0
-        self._pos[self.index] = position
-        return float(detachment_ratios(self._pos, self._edges[heard], self.tan_half).max())
+        pos, _, _ = self._estimate(k)
+        return float(detachment_ratios(pos, self._edges[heard], self.tan_half).max())
 
     def _predictions(self, k: int) -> np.ndarray:
         """The others' plans for samples k+1..k+Np, (N-1, Np, 3); a plan older than this
-        sample is shifted on and padded by holding its last row."""
+        sample is shifted on and padded by holding its last row; an agent never heard from is
+        predicted to stay where it is estimated to be."""
         n_p = self.controller.n_p
         out = np.empty((len(self.others), n_p, 3))
+        estimate = None
         for row, j in enumerate(self.others):
             plan = self._plans.get(j)
             if plan is None:
-                raise RuntimeError(f"agent {self.index} has never heard agent {j}'s plan")
+                if estimate is None:
+                    estimate, _, _ = self._estimate(k)
+                out[row] = estimate[j]
+                continue
             first = k + 1 - plan.stamp
             if first + n_p <= len(plan.positions):
                 out[row] = plan.positions[first : first + n_p]
@@ -325,19 +337,17 @@ class FollowerAgent(CoverageAgent):
                 out[row] = plan.positions[idx]
         return out
 
-    def step(self, t: float, measurement: Measurement, inbox: list[Message]) -> StepOutput:
-        r = self._next_round(t)
-        k = int(round(t / self.controller.ts))
+    def step(self, ctx: StepContext, measurement: Measurement, inbox: list[Message]) -> StepOutput:
+        k = ctx.k
         self._read(inbox)
-        if r == 0:
+        if ctx.round == 0:
             return StepOutput(None, self._broadcast(k, measurement.position), {})
-        if r == 1:
-            risk = RiskMsg(self.index, k, self._risk(measurement.position))
-            return StepOutput(None, [Post(risk, (0,))], {})
-        if r == 2:
+        if ctx.round == 1:
+            return StepOutput(None, [Post(RiskMsg(self.index, k, self._risk(k)), (0,))], {})
+        if ctx.round == 2:
             return _WAIT
         state = "recovery" if self.recovery else "tracking"
-        z_ref = self._z_ref(measurement.bandwidth)
+        z_ref = self.altitude(measurement.bandwidth)
         p = self.controller.parameters(
             measurement.position,
             z_ref,

@@ -1,5 +1,6 @@
-"""Metrics of a ch. 4 mission: the dictionary written to `metrics.json`, a pure function of
-the `SwarmResult` (keys documented in docs/scenarios.md)."""
+"""Metrics of a leader-follower mission (ch. 4; ch. 5 adds its own): the dictionary written to
+`metrics.json`, a pure function of the `LeaderFollowerResult` (keys documented in
+docs/scenarios.md)."""
 
 from __future__ import annotations
 
@@ -8,19 +9,24 @@ import numpy as np
 from mascot.metrics.communication import communication_metrics
 from mascot.metrics.coverage import (
     covered_region,
-    efficiency,
     finite_or_none,
     min_pairwise_distance,
     rising_edges,
 )
 from mascot.metrics.formation import circularity, coverage_gaps, detachment_ratios
-from mascot.systems.path_nmpc.result import SwarmResult
+from mascot.swarm.leader_follower.result import LeaderFollowerResult
 
-__all__ = ["swarm_metrics"]
+__all__ = ["efficiency", "leader_follower_metrics"]
 
 
-def swarm_metrics(result: SwarmResult, *, transient_s: float) -> dict[str, object]:
-    """Metrics of a ch. 4 mission (see docs/scenarios.md for the meaning of each key)."""
+def efficiency(result: LeaderFollowerResult) -> float:
+    """Efficiency index eta = 1 - T_S / T_tot, Eq. (4.20)."""
+    t_tot = result.time[-1]
+    return float(1.0 - result.recovery.sum() * result.ts_s / t_tot) if t_tot > 0 else 1.0
+
+
+def leader_follower_metrics(result: LeaderFollowerResult, *, transient_s: float) -> dict:
+    """Metrics of a leader-follower mission (see docs/scenarios.md for each key's meaning)."""
     covered = covered_region(result)
     area = result.area_polygon
     err = result.positions[:, :, 2] - result.z_ref
@@ -71,6 +77,10 @@ def swarm_metrics(result: SwarmResult, *, transient_s: float) -> dict[str, objec
         "safety_filter_active_fraction": float(result.safety_active.mean())
         if result.safety_active.size
         else 0.0,
+        # The filter's guarantee (4.5) assumes every state exact: decisions taken on an
+        # estimated one (a state lost or late) are where it lapses.
+        "stale_state_decisions": int(np.count_nonzero(result.stale_states)),
+        "safety_filter_exact_states": not np.any(result.stale_states),
         "solver_failures": int(result.solver_failed.sum()),
         "solver_calls": int(result.solver_failed.size),
         "solve_ms_median": float(np.median(solve)) if solve.size else None,

@@ -14,20 +14,13 @@ from pathlib import Path
 
 from pydantic import BaseModel
 
-from mascot.apps.folders import check_output_folder, staged_folder
 from mascot.errors import ConfigError
+from mascot.run.folders import check_output_folder, staged_folder
+from mascot.run.registry import runner_for
 from mascot.scenarios.loading import scenario_to_toml
-from mascot.systems import ProgressCallback, Runner
-from mascot.systems.registry import SYSTEMS
+from mascot.specs.system import ProgressCallback
 
-__all__ = [
-    "RUNNERS",
-    "RunOutput",
-    "read_run",
-    "run_scenario",
-    "scenario_sha256",
-    "simulate",
-]
+__all__ = ["RunOutput", "read_run", "run_scenario", "scenario_sha256", "simulate"]
 
 
 @dataclass
@@ -39,16 +32,9 @@ class RunOutput:
     out_dir: Path | None = None
 
 
-RUNNERS: dict[type[BaseModel], Runner] = {system.schema: system.runner for system in SYSTEMS}
-
-
-def runner_for(scenario: BaseModel) -> Runner:
-    return RUNNERS[type(scenario)]
-
-
 def read_run(folder: str | Path) -> tuple[BaseModel, object]:
     """(scenario, result) of a run folder written by `run_scenario`."""
-    from mascot.scenarios.loading import load_scenario
+    from mascot.run.scenarios import load_scenario
 
     folder = Path(folder)
     scenario = load_scenario(folder / "scenario.resolved.toml")
@@ -83,7 +69,7 @@ def run_scenario(
     runner = runner_for(scenario)
     want_plots = scenario.output.plots if plots is None else plots
     want_gif = getattr(scenario.output, "animate", False) if animate is None else animate
-    if want_gif and runner.animate is None:
+    if want_gif and not runner.animates:
         raise ConfigError(f"--animate: {scenario.kind} scenarios have no animation")
     runner.check(scenario)
     check_output_folder(out_dir, overwrite=overwrite)
@@ -98,6 +84,6 @@ def run_scenario(
         if want_plots:
             runner.plot(scenario, output.result, tmp)
         if want_gif:
-            runner.animate(output.result, tmp)
+            output.result.animate(tmp / "mission.gif")
     output.out_dir = out_dir
     return output

@@ -1,5 +1,6 @@
 """What the swarm systems wire alike from their scenario: the path, the area, the bandwidth
-field, and the geometric checks on them (each raises `ConfigError` naming the key).
+field, the altitude map, the channel and the plant, and the geometric checks on them (each
+raises `ConfigError` naming the key).
 """
 
 from __future__ import annotations
@@ -10,13 +11,19 @@ import shapely
 from mascot.environment.bandwidth import BandwidthField, HotspotField, SampledField, StepField
 from mascot.errors import ConfigError
 from mascot.planners.paths import ArcLengthPath, road_path, semicircle_path, sine_path
-from mascot.scenarios.schema import RoadPath, SemicirclePath, SinePath
+from mascot.runtime.plant import Dynamics, ModelPlant, Plant
+from mascot.runtime.transport import IdealTransport, LossyTransport, Transport
+from mascot.swarm.altitude import AltitudeMap
+from mascot.swarm.schema import CommConfig, PlantConfig, RoadPath, SemicirclePath, SinePath
 
 __all__ = [
+    "altitude_map",
     "area_bounds",
     "area_polygon",
     "build_field",
     "build_path",
+    "build_plant",
+    "build_transport",
     "check_path",
     "check_start_separation",
     "inside_area",
@@ -110,3 +117,29 @@ def check_start_separation(pos0: np.ndarray, safety_m: float, key: str, remedy: 
             f"{key}: two agents would start {d.min():.2f} m apart, closer than the safety "
             f"distance {safety_m:g} m (2 R_safe, Eq. (4.5)); {remedy}"
         )
+
+
+def altitude_map(sc) -> AltitudeMap:
+    """H(b) of a swarm scenario whose bandwidth range is `bandwidth.min_kbps`..`max_kbps` and
+    altitude range `altitude.z_min_m`..`z_max_m` (ch. 4, 5, 7), Eq. (4.19)."""
+    return AltitudeMap(
+        sc.bandwidth.min_kbps, sc.bandwidth.max_kbps, sc.altitude.z_min_m, sc.altitude.z_max_m
+    )
+
+
+def build_transport(comm: CommConfig) -> Transport:
+    """The channel of `comm`: the ideal transport, or the lossy/delayed one (seeded by the
+    run's seed when the mission resets it)."""
+    if comm.ideal:
+        return IdealTransport()
+    return LossyTransport(
+        loss=comm.loss, delay_steps=comm.delay_steps, jitter_steps=comm.jitter_steps
+    )
+
+
+def build_plant(cfg: PlantConfig, model: Dynamics, x0: np.ndarray) -> Plant:
+    """What the agents fly on, from the `plant` section: "model" is `model` itself, the object
+    the agents' controllers predict with; x0 (N, model.n_x) the initial states."""
+    if cfg.kind == "model":
+        return ModelPlant(model, x0)
+    raise ValueError(f"unknown plant kind {cfg.kind!r}")  # the schema allows no other

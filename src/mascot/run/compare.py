@@ -1,7 +1,8 @@
 """`mascot compare <file>`: fly several strategies over the same ground and compare them.
 
 Each run is a full `mascot run` (its own folder with metrics, trace and plots); the comparison
-adds `comparison.json` (the headline numbers side by side), the covered areas on one map
+adds `comparison.json` (the headline numbers side by side: the metrics every run's result
+declares in its `HEADLINE_METRICS`), the covered areas on one map
 (Fig. 7.4.5) and CP(t) of every run (Fig. 7.4.6), and `report.md`. The output folder is built
 in a hidden sibling and renamed into place, so a failed comparison leaves nothing behind.
 """
@@ -17,35 +18,24 @@ from pathlib import Path
 from pydantic import BaseModel
 
 from mascot.errors import ConfigError
+from mascot.run.registry import runner_for
+from mascot.run.scenarios import load_scenario, scenario_model
 from mascot.scenarios.comparison_schema import ComparisonFile
-from mascot.scenarios.loading import load_scenario, read_toml, validate
-from mascot.scenarios.registry import scenario_model
+from mascot.scenarios.loading import read_toml, validate
 
-__all__ = [
-    "HEADLINE_KEYS",
-    "Comparison",
-    "comparison_figures",
-    "is_comparison",
-    "load_comparison",
-    "run_comparison",
-]
-
-# The numbers compared, all present in both strategies' metrics.json.
-HEADLINE_KEYS = (
-    "covered_area_m2",
-    "covered_area_in_target_m2",
-    "circularity_mean",
-    "circularity_min",
-    "coverage_gap_time_s",
-    "mission_time_s",
-    "min_distance_m",
-)
+__all__ = ["Comparison", "is_comparison", "load_comparison", "run_comparison"]
 
 
 @dataclass(frozen=True)
 class Comparison:
     spec: ComparisonFile
     scenarios: list[tuple[str, BaseModel]]  # (label, resolved scenario)
+
+    @property
+    def headline_keys(self) -> tuple[str, ...]:
+        """The metrics compared: those every run's result declares, in the first's order."""
+        declared = [runner_for(sc).result.HEADLINE_METRICS for _, sc in self.scenarios]
+        return tuple(k for k in declared[0] if all(k in d for d in declared[1:]))
 
 
 def is_comparison(path: str | Path) -> bool:
@@ -108,22 +98,6 @@ def _slug(label: str) -> str:
     return re.sub(r"[^a-z0-9]+", "_", label.lower()).strip("_")
 
 
-def comparison_figures(results: dict[str, object], out_dir: Path, *, sample_s: float) -> None:
-    """Figs. 7.4.5 and 7.4.6 from the runs' results (label -> SwarmResult or GridResult)."""
-    from mascot.metrics.coverage import swept_area
-    from mascot.metrics.formation import circularity, mission_samples
-    from mascot.plots.comparison import save_comparison_plots
-
-    covered, cps = {}, {}
-    for label, result in results.items():
-        t, pos = mission_samples(result, sample_s)
-        covered[label] = swept_area(pos, aperture_deg=result.aperture_deg)
-        cps[label] = (t, circularity(pos, aperture_deg=result.aperture_deg))
-    first = next(iter(results.values()))
-    target = first.area_polygon  # the same area in every run (`same`)
-    save_comparison_plots(covered, cps, first.path_xy, out_dir, target=target)
-
-
 def run_comparison(
     comparison: Comparison,
     out_dir: str | Path,
@@ -137,8 +111,9 @@ def run_comparison(
     {label: {headline key: value}} (also written as comparison.json). Every scenario and the
     output folder are checked before the first run starts.
     """
-    from mascot.apps.folders import check_output_folder, staged_folder
-    from mascot.apps.pipeline import run_scenario, runner_for
+    from mascot.plots.comparison import comparison_figures
+    from mascot.run.folders import check_output_folder, staged_folder
+    from mascot.run.pipeline import run_scenario
 
     for label, sc in comparison.scenarios:
         try:
@@ -147,10 +122,10 @@ def run_comparison(
             raise ConfigError(f"runs ({label}): {err}") from None
     check_output_folder(Path(out_dir), overwrite=overwrite)
     with staged_folder(Path(out_dir), kind="comparison", overwrite=overwrite) as tmp:
-        table, results = {}, {}
+        table, results, keys = {}, {}, comparison.headline_keys
         for label, sc in comparison.scenarios:
             output = run_scenario(sc, tmp / _slug(label), progress=progress and progress(label))
-            table[label] = {key: output.metrics.get(key) for key in HEADLINE_KEYS}
+            table[label] = {key: output.metrics.get(key) for key in keys}
             results[label] = output.result
         (tmp / "comparison.json").write_text(json.dumps(table, indent=2) + "\n")
         (tmp / "report.md").write_text(_report(comparison, table))
@@ -170,13 +145,14 @@ def _report(comparison: Comparison, table: dict[str, dict]) -> str:
         "| metric | " + " | ".join(labels) + " |",
         "| --- |" + " ---: |" * len(labels),
     ]
-    for key in HEADLINE_KEYS:
+    keys = list(table[labels[0]])
+    for key in keys:
         cells = [table[label][key] for label in labels]
         shown = [f"{v:.4g}" if isinstance(v, float) else str(v) for v in cells]
         lines.append(f"| {key} | " + " | ".join(shown) + " |")
     base = table[labels[-1]]
     for label in labels[:-1]:
-        for key in ("covered_area_in_target_m2", "circularity_mean"):
+        for key in keys:
             a, b = table[label][key], base[key]
             if isinstance(a, float) and isinstance(b, float) and b > 0:
                 lines.append(f"\n{label} / {labels[-1]}, {key}: {a / b:.3f}")

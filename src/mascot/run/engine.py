@@ -29,9 +29,9 @@ from pathlib import Path
 
 import tomli_w
 
-from mascot.apps.folders import check_output_folder, is_mascot_folder, staged_folder
 from mascot.errors import ConfigError
-from mascot.studies.plan import RunSpec
+from mascot.run.folders import check_output_folder, is_mascot_folder, staged_folder
+from mascot.specs.plan import RunSpec
 
 __all__ = [
     "PlanResult",
@@ -109,9 +109,9 @@ def execute(spec: RunSpec) -> dict:
     or the scenario files. Any exception becomes the error record (the study goes on); an
     interruption is not caught.
     """
-    from mascot.apps.folders import MARKER
-    from mascot.apps.pipeline import run_scenario, simulate
-    from mascot.scenarios.loading import parse_scenario
+    from mascot.run.folders import MARKER
+    from mascot.run.pipeline import run_scenario, simulate
+    from mascot.run.scenarios import parse_scenario
 
     try:
         with tempfile.TemporaryDirectory(prefix="mascot-run-") as tmp:

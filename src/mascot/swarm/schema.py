@@ -1,0 +1,256 @@
+"""The scenario sections every swarm shares (area, bandwidth, altitude, camera, swarm, paths,
+the communication channel, the plant), and the checks on them (every key documented in
+docs/scenarios.md). A swarm system states its scenario model from these and
+`mascot.scenarios.schema`'s base.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+import numpy as np
+import shapely
+from pydantic import (
+    Field,
+    SerializerFunctionWrapHandler,
+    field_validator,
+    model_serializer,
+    model_validator,
+)
+from shapely.geometry.polygon import orient
+
+from mascot.scenarios.schema import NonNegative, Positive, _Strict
+
+__all__ = [
+    "AltitudeConfig",
+    "AreaConfig",
+    "BandwidthConfig",
+    "BandwidthHotspot",
+    "CameraConfig",
+    "CommConfig",
+    "PathConfig",
+    "PlantConfig",
+    "RoadPath",
+    "SemicirclePath",
+    "SimulationConfig",
+    "SinePath",
+    "SwarmConfig",
+    "check_sample_time",
+]
+
+
+def check_sample_time(ts_s: float, speed_mps: float, safety_m: float, speed_key: str) -> None:
+    """ValueError naming `simulation.ts_s` if two agents at `speed_mps` per axis could close
+    in by the safety distance within one step (and so pass each other between samples)."""
+    closing = 2 * np.sqrt(2) * speed_mps * ts_s
+    if closing >= safety_m:
+        raise ValueError(
+            f"simulation.ts_s: at {ts_s:g} s two agents at {speed_key} = {speed_mps:g} m/s per "
+            f"axis close in by up to {closing:.2f} m in one step, not below the safety "
+            f"distance {safety_m:g} m (they could pass each other between samples); "
+            f"use ts_s < {safety_m / (2 * np.sqrt(2) * speed_mps):.3g} s"
+        )
+
+
+class SimulationConfig(_Strict):
+    ts_s: Positive = 0.1
+    max_time_s: Positive = 900.0
+
+
+class AreaConfig(_Strict):
+    """The target area, m: the polygon `vertices`, or the rectangle [0, width] x [0, height].
+
+    `vertices` lists the corners in order around the boundary (either sense, not closed); the
+    polygon must be simple (no self-intersection) with a positive area. `width_m`/`height_m`
+    are the rectangle shorthand and may not be given along with `vertices`.
+    """
+
+    width_m: Positive = 160.0
+    height_m: Positive = 100.0
+    vertices: list[tuple[float, float]] | None = None
+
+    @field_validator("vertices")
+    @classmethod
+    def _simple_polygon(
+        cls, v: list[tuple[float, float]] | None
+    ) -> list[tuple[float, float]] | None:
+        if v is None:
+            return v
+        if len(v) < 3:
+            raise ValueError(f"area.vertices: a polygon needs at least 3 vertices, got {len(v)}")
+        if shapely.MultiPoint(v).convex_hull.area == 0:
+            raise ValueError("area.vertices: must enclose a positive area, got vertices on a line")
+        polygon = shapely.Polygon(v)
+        if not polygon.is_valid:
+            raise ValueError(
+                "area.vertices: must be a simple polygon listed in order around its boundary, "
+                f"got a self-intersecting one ({shapely.is_valid_reason(polygon)})"
+            )
+        return v
+
+    @model_validator(mode="after")
+    def _one_form(self) -> AreaConfig:
+        given = [f"area.{k}" for k in ("width_m", "height_m") if k in self.model_fields_set]
+        if self.vertices is not None and given:
+            raise ValueError(
+                "area.vertices: give either the polygon or the rectangle shorthand "
+                f"area.width_m/area.height_m, not both (got {' and '.join(given)})"
+            )
+        return self
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler: SerializerFunctionWrapHandler) -> dict[str, object]:
+        """A polygon area dumps without the shorthand's defaults, so its dump validates."""
+        data = handler(self)
+        if self.vertices is not None:
+            data.pop("width_m", None)
+            data.pop("height_m", None)
+        return data
+
+    @property
+    def polygon(self) -> shapely.Polygon:
+        """The area as a counter-clockwise polygon, m; the shorthand's corners are (0, 0),
+        (width, 0), (width, height), (0, height)."""
+        w, h = self.width_m, self.height_m
+        return orient(shapely.Polygon(self.vertices or [(0.0, 0.0), (w, 0.0), (w, h), (0.0, h)]))
+
+    @property
+    def vertices_array(self) -> np.ndarray:
+        """(V, 2) m, the polygon's vertices counter-clockwise (not closed)."""
+        return np.asarray(self.polygon.exterior.coords)[:-1]
+
+    @property
+    def bounds(self) -> tuple[float, float, float, float]:
+        """(xmin, ymin, xmax, ymax) m of the area."""
+        return tuple(float(b) for b in self.polygon.bounds)
+
+
+class BandwidthHotspot(_Strict):
+    """One Gaussian hotspot of Eq. (6.6) for `bandwidth.kind = "hotspots"`: centre (x_m, y_m) m,
+    `peak_kbps` kbit/s added to the base at the centre, width `sigma_m` m."""
+
+    x_m: float
+    y_m: float
+    peak_kbps: Positive
+    sigma_m: Positive
+
+
+class BandwidthConfig(_Strict):
+    """The swarm's bandwidth profile, kbit/s (docs/scenarios.md lists which `kind` reads which
+    key): `uniform` random values on grid nodes (Sec. 4.6), the abrupt steps of Sec. 5.6.3
+    (`diagonal` Case 1, `horizontal` Case 2; ramped over `transition_m` m if > 0), or Gaussian
+    `hotspots` over the base `min_kbps` (Eq. (6.6)). `min_kbps`/`max_kbps` are also the b_min,
+    b_max of the altitude map (4.19). `cell_m` spaces the random nodes of `uniform` and, for
+    the other kinds, only the nodes the plots draw."""
+
+    kind: Literal["uniform", "diagonal", "horizontal", "hotspots"] = "uniform"
+    min_kbps: Positive = 500.0
+    max_kbps: Positive = 5000.0
+    cell_m: Positive = 25.0
+    interpolation: Literal["linear", "nearest"] = "linear"
+    transition_m: NonNegative = 0.0
+    # Placed for the default 160 x 100 m area: the first brings the peak to max_kbps.
+    hotspots: list[BandwidthHotspot] = [
+        BandwidthHotspot(x_m=40.0, y_m=65.0, peak_kbps=4500.0, sigma_m=25.0),
+        BandwidthHotspot(x_m=120.0, y_m=30.0, peak_kbps=3000.0, sigma_m=20.0),
+    ]
+
+    @model_validator(mode="after")
+    def _order(self) -> BandwidthConfig:
+        if self.min_kbps >= self.max_kbps:
+            raise ValueError(f"min_kbps: must be < max_kbps ({self.max_kbps}), got {self.min_kbps}")
+        return self
+
+
+class AltitudeConfig(_Strict):
+    """Altitude bounds (4.4), also the range of the bandwidth map (4.19)."""
+
+    z_min_m: Positive = 4.0
+    z_max_m: Positive = 10.0
+
+    def check_start(self, z0: float, key: str) -> None:
+        """A start altitude z0 (m) must lie in the bounds; ValueError naming `key` otherwise."""
+        if not self.z_min_m <= z0 <= self.z_max_m:
+            raise ValueError(
+                f"{key}: must lie in [altitude.z_min_m, altitude.z_max_m]"
+                f" = [{self.z_min_m}, {self.z_max_m}], got {z0}"
+            )
+
+    @model_validator(mode="after")
+    def _order(self) -> AltitudeConfig:
+        if self.z_min_m >= self.z_max_m:
+            raise ValueError(f"z_min_m: must be < z_max_m ({self.z_max_m}), got {self.z_min_m}")
+        return self
+
+
+class CameraConfig(_Strict):
+    aperture_deg: Annotated[float, Field(gt=0, lt=180)] = 90.0
+
+
+class SwarmConfig(_Strict):
+    n_agents: Annotated[int, Field(ge=2, le=20)] = 5
+    initial_altitude_m: Positive = 6.0
+    initial_spacing_m: Positive = 6.0
+    actuation_graph: Literal["star", "star_chain"] = "star"
+
+
+class SinePath(_Strict):
+    kind: Literal["sine"] = "sine"
+    x_start_m: float = 20.0
+    x_end_m: float = 140.0
+    y_center_m: float = 50.0
+    amplitude_m: NonNegative = 20.0
+    periods: Positive = 1.0
+    speed_mps: Positive | None = None
+
+    @model_validator(mode="after")
+    def _order(self) -> SinePath:
+        if self.x_end_m <= self.x_start_m:
+            raise ValueError(f"x_end_m: must be > x_start_m ({self.x_start_m}), got {self.x_end_m}")
+        return self
+
+
+class SemicirclePath(_Strict):
+    kind: Literal["semicircle"] = "semicircle"
+    center_x_m: float = 80.0
+    center_y_m: float = 20.0
+    radius_m: Positive = 45.0
+    speed_mps: Positive | None = None
+
+
+class RoadPath(_Strict):
+    kind: Literal["road"] = "road"
+    waypoints_m: Annotated[list[tuple[float, float]], Field(min_length=2)] = [
+        (20.0, 25.0),
+        (70.0, 25.0),
+        (70.0, 75.0),
+        (140.0, 75.0),
+    ]
+    corner_radius_m: NonNegative = 15.0
+    speed_mps: Positive | None = None
+
+
+PathConfig = Annotated[SinePath | SemicirclePath | RoadPath, Field(discriminator="kind")]
+
+
+class CommConfig(_Strict):
+    """The channel between the agents (`runtime.transport.LossyTransport`), the same in every
+    swarm: each copy of a message (one per recipient) is lost with probability `loss`, drawn
+    from the scenario's seed, and one that gets through arrives `delay_steps` control steps
+    later than on an ideal channel, plus a uniform 0..`jitter_steps` more drawn per copy (so
+    copies can overtake each other). All zero: the ideal channel."""
+
+    loss: Annotated[float, Field(ge=0, lt=1)] = 0.0
+    delay_steps: Annotated[int, Field(ge=0)] = 0
+    jitter_steps: Annotated[int, Field(ge=0)] = 0
+
+    @property
+    def ideal(self) -> bool:
+        return self.loss == 0 and self.delay_steps == 0 and self.jitter_steps == 0
+
+
+class PlantConfig(_Strict):
+    """What the agents fly on (`mascot.swarm.world.build_plant`): "model", the controller's own
+    prediction model, the same object the agents' controllers predict with."""
+
+    kind: Literal["model"] = "model"
