@@ -4,9 +4,21 @@ They were made once, by the centralised mission loops that preceded the runtime 
 d34943c), with `python tests/golden/make_golden.py`; rerunning it on later code rewrites them
 from that code, so do it only for a deliberate change of the closed loop, and say so.
 
-The two ch. 4 traces were rewritten once since (issue 11): the agents now saturate their
-commands to the input box and the rate bound exactly (`CoverageAgent._saturate`), where the
-QP had met them to 1e-9 m/s; the chaotic ch. 4 loop carries that to 8 cm within 30 s.
+The ch. 4 traces were rewritten twice since, each time on purpose:
+
+- issue 11: the agents saturate their commands to the input box and the rate bound exactly
+  (`CoverageAgent._saturate`), where the QP had met them to 1e-9 m/s; the chaotic ch. 4 loop
+  carries that to 8 cm within 30 s;
+- issue 16: the ch. 4 NMPC (4.13) is stated in stage form (`controllers.coverage_nmpc.
+  coverage_ocp`) and solved through the one `Mpc`: the same problem (its converged optimum is
+  the old hand-condensed one's, `tests/unit/test_benchmark_baselines.py`), another
+  floating-point order and RTI warm start (the epigraph variables shift with the inputs), which
+  the loop amplifies from 1e-12 after 10 s to 0.5 m after 30 s. The ch. 4 traces are now 10 s
+  long: another CPU's libm and SIMD paths change the same round-off (an AMD EPYC and the
+  machine that made the earlier traces agreed to 1e-9 m for 15 s only), and a trace that only
+  one machine reproduces tests nothing. A third ch. 4 trace starts the followers 4.2 m from the
+  leader, so the safety filter acts in it. The ch. 7 traces did not change (its loop is
+  contractive) and stay 30 s long.
 """
 
 from pathlib import Path
@@ -21,18 +33,25 @@ from mascot.systems.path_nmpc.build import build_swarm_mission
 HERE = Path(__file__).parent
 
 # name -> (scenario, overrides, builder, fields kept)
+CH4_FIELDS = ("positions", "inputs", "z_ref", "recovery", "safety_active", "solver_failed")
 GOLDEN = {
-    "ch4_sine_n5_30s": (
+    "ch4_sine_n5_10s": (
         "ch4_sine_n5.toml",
-        ["simulation.max_time_s=30"],
+        ["simulation.max_time_s=10"],
         build_swarm_mission,
-        ("positions", "inputs", "z_ref", "recovery", "safety_active", "solver_failed"),
+        CH4_FIELDS,
     ),
-    "ch4_sine_n5_recovery_30s": (  # followers start far apart: recovery, then tracking
+    "ch4_sine_n5_recovery_10s": (  # followers start far apart: recovery, then tracking
         "ch4_sine_n5.toml",
-        ["simulation.max_time_s=30", "swarm.initial_spacing_m=12"],
+        ["simulation.max_time_s=10", "swarm.initial_spacing_m=12"],
         build_swarm_mission,
-        ("positions", "inputs", "z_ref", "recovery", "safety_active", "solver_failed"),
+        CH4_FIELDS,
+    ),
+    "ch4_sine_n5_close_10s": (  # followers start near 2 R_safe: the safety filter acts
+        "ch4_sine_n5.toml",
+        ["simulation.max_time_s=10", "swarm.initial_spacing_m=4.2"],
+        build_swarm_mission,
+        CH4_FIELDS,
     ),
     "ch7_grid_n9_30s": (
         "ch7_grid_n9.toml",
@@ -50,6 +69,8 @@ GOLDEN = {
 
 
 def main() -> None:
+    for old in HERE.glob("ch4_*.npz"):  # the ch. 4 traces are replaced, not added to
+        old.unlink()
     for name, (file, overrides, build, keep) in GOLDEN.items():
         result = build(load_scenario(EXPERIMENTS_DIR / file, overrides)).run()
         np.savez_compressed(HERE / f"{name}.npz", **{k: getattr(result, k) for k in keep})

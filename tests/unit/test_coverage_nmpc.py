@@ -1,14 +1,12 @@
 """The coverage NMPC (Eqs. (4.2)-(4.18)) and its solver backends."""
 
-import warnings
-
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
 from mascot.controllers.coverage_nmpc import AgentLimits, CoverageNmpc, smooth_inf_norm
 from mascot.controllers.nmpc import SolveResult
-from mascot.errors import SolverFallbackWarning
+from mascot.controllers.ocp import condense
 from mascot.models.dynamics import SingleIntegrator
 
 N = 4
@@ -35,11 +33,9 @@ def follower(backend="rti"):
     return CoverageNmpc(index=1, limits=FOLLOWER_LIMITS, backend=backend, **COMMON)
 
 
-def follower_params(ctrl, s0, others, weights=(0.5, 1.5, 0.001, 0.001, 0.0)):
+def follower_params(ctrl, others, weights=(0.5, 1.5, 0.001, 0.001, 0.0)):
     mask = np.r_[1.0, np.zeros(N - 2)]
-    return ctrl.parameters(
-        np.asarray(s0, float), 7.0, np.array(weights), others=others, neighbour_mask=mask
-    )
+    return ctrl.parameters(7.0, np.array(weights), others=others, neighbour_mask=mask)
 
 
 def static_others(points):
@@ -67,8 +63,8 @@ def test_leader_moves_along_reference_within_bounds():
     u_seq = []
     for _ in range(30):
         ref = np.array([[12.0 + 0.07 * k, 10.0] for k in range(1, 6)])
-        p = ctrl.parameters(s0, 9.0, np.array([1.5, 5.0, 0.001, 0.001]), path_ref=ref)
-        u, ok = ctrl.compute(p)
+        p = ctrl.parameters(9.0, np.array([1.5, 5.0, 0.001, 0.001]), path_ref=ref)
+        u, ok = ctrl.compute(s0, p)
         assert ok
         u_seq.append(u)
         s0 = s0 + 0.1 * u
@@ -86,11 +82,11 @@ def test_leader_in_recovery_brakes_to_a_stop():
     s0 = np.array([10.0, 10.0, 6.0])
     ref = np.array([[20.0, 10.0]] * 5)
     for _ in range(20):  # accelerate in tracking
-        u, _ = ctrl.compute(ctrl.parameters(s0, 6.0, np.array([1.5, 5, 1e-3, 1e-3]), path_ref=ref))
+        u, _ = ctrl.compute(s0, ctrl.parameters(6.0, np.array([1.5, 5, 1e-3, 1e-3]), path_ref=ref))
     assert np.linalg.norm(u[:2]) > 0.5
     for _ in range(60):  # J_1,S (4.16): no path term
         u, _ = ctrl.compute(
-            ctrl.parameters(s0, 6.0, np.array([0.0, 0.5, 1e-3, 1e-3]), path_ref=ref)
+            s0, ctrl.parameters(6.0, np.array([0.0, 0.5, 1e-3, 1e-3]), path_ref=ref)
         )
     assert np.linalg.norm(u[:2]) < 0.02  # 2 cm/s: stopped, waiting for the followers
 
@@ -103,7 +99,7 @@ def test_follower_respects_collision_constraint(backend):
     others = static_others([[10.0, 10.0, 6.0], [40.0, 40.0, 6.0], [40.0, 60.0, 6.0]])
     dmin = np.inf
     for _ in range(200):
-        u, ok = ctrl.compute(follower_params(ctrl, s, others))
+        u, ok = ctrl.compute(s, follower_params(ctrl, others))
         assert ok
         s = s + 0.1 * u
         dmin = min(dmin, np.linalg.norm(s[:2] - others[0, 0, :2]))
@@ -120,8 +116,8 @@ def test_rti_and_exact_agree_on_one_solve():
     s = np.array([14.0, 9.0, 6.0])
     rti, exact = follower("rti"), follower("exact")
     for _ in range(40):  # same closed loop, let both settle
-        u_r, _ = rti.compute(follower_params(rti, s, others))
-        u_e, _ = exact.compute(follower_params(exact, s, others))
+        u_r, _ = rti.compute(s, follower_params(rti, others))
+        u_e, _ = exact.compute(s, follower_params(exact, others))
         s = s + 0.1 * u_e
     assert_allclose(u_r, u_e, atol=1e-3)
 
@@ -131,26 +127,28 @@ class _FailingSolver:
         return SolveResult(w=np.asarray(w0), success=False, status="forced failure")
 
 
-def test_failed_solve_falls_back_to_shifted_plan_then_brakes_and_warns_once():
+def test_failed_solve_falls_back_to_shifted_plan_then_brakes():
+    """The one fallback policy (`controllers.mpc`): the shifted previous plan while it lasts
+    (N_c inputs), then braking towards hover within the rate bound (4.7)."""
     ctrl = leader()
     s0 = np.array([10.0, 10.0, 6.0])
     ref = np.array([[20.0, 10.0]] * 5)
+    p = ctrl.parameters(6.0, np.array([1.5, 5, 1e-3, 1e-3]), path_ref=ref)
     for _ in range(10):
-        u, _ = ctrl.compute(ctrl.parameters(s0, 6.0, np.array([1.5, 5, 1e-3, 1e-3]), path_ref=ref))
+        u, _ = ctrl.compute(s0, p)
     planned_next = ctrl.planned_inputs()[1].copy()
-    ctrl.solver = _FailingSolver()
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        p = ctrl.parameters(s0, 6.0, np.array([1.5, 5, 1e-3, 1e-3]), path_ref=ref)
-        u1, ok1 = ctrl.compute(p)
-        assert not ok1
-        assert_allclose(u1, planned_next)  # the shifted previous plan
-        inputs = [ctrl.compute(p)[0] for _ in range(15)]
-    assert sum(issubclass(w.category, SolverFallbackWarning) for w in caught) == 1
+    ctrl.mpc.backend._solver = _FailingSolver()  # the condensed NLP's solver
+    u1, ok1 = ctrl.compute(s0, p)
+    assert not ok1
+    assert_allclose(u1, planned_next)  # the shifted previous plan
+    inputs = [ctrl.compute(s0, p)[0] for _ in range(15)]
+    assert ctrl.mpc.failures_in_a_row == 16
     # After the plan is used up the agent brakes within |du| <= 0.1 and ends hovering.
     du = np.diff(np.vstack([u1, inputs]), axis=0)
     assert np.all(np.abs(du) <= 0.1 + 1e-12)
     assert_allclose(inputs[-1], 0.0, atol=1e-12)
+    ctrl.reset()
+    assert ctrl.mpc.failures_in_a_row == 0
 
 
 def test_rti_iterated_converges_to_the_exact_nlp_solution():
@@ -160,6 +158,8 @@ def test_rti_iterated_converges_to_the_exact_nlp_solution():
 
     ctrl = follower()
     others = static_others([[10.0, 10.0, 6.0], [16.0, 16.0, 7.0], [4.0, 16.0, 5.0]])
-    p = follower_params(ctrl, [14.0, 9.0, 6.0], others)
-    w = check_backends_agree(ctrl.problem, RtiSolver, ExactSolver, np.zeros(ctrl.problem.n_w), p)
+    stage = follower_params(ctrl, others)
+    problem = condense(ctrl.ocp).problem
+    p = np.concatenate([[14.0, 9.0, 6.0], np.zeros(3), stage.ravel()])  # x0 = (s0, u_prev)
+    w = check_backends_agree(problem, RtiSolver, ExactSolver, np.zeros(problem.n_w), p)
     assert np.all(np.abs(w[:2]) <= 1.0 + 1e-6)

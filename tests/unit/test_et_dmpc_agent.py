@@ -22,6 +22,9 @@ class FixedPlan:
     def reset(self):
         pass
 
+    def applied(self, u):
+        pass
+
     def solve(self, x0, stage_params):
         return OcpSolution(np.zeros((H, 3)), self.states.copy(), np.zeros(3), True, "ok")
 

@@ -34,7 +34,7 @@ def params(k: int, *, t0: float = 0.0, ref_y: float = 0.0, others_y=None, b: flo
 def test_the_condensed_prediction_is_the_plant_model():
     """The states the NLP predicts are the velocity-lag model (6.4) the plant integrates."""
     ocp = dmpc_ocp(settings(2))
-    _, trajectory = condense(ocp)
+    _, trajectory, _ = condense(ocp)
     rng = np.random.default_rng(0)
     x0 = np.concatenate([rng.uniform(-5, 5, 6), rng.uniform(-1, 1, 3)])
     u = rng.uniform(-1, 1, (H, 3))
@@ -67,7 +67,7 @@ def test_rti_converges_to_the_exact_solution(bandwidth_aware):
 
 def test_daqp_and_piqp_give_the_same_qp_solution():
     ocp = dmpc_ocp(settings(7, True))
-    problem, _ = condense(ocp)
+    problem, _, _ = condense(ocp)
     P = np.concatenate([[0.0, 0.0, 2.5, 0.5, 0, 0, 0.5, 0, 0], params(7).ravel()])
     w0 = np.zeros(problem.n_w)
     a = RtiSolver(problem, qp="daqp").solve(w0, P)

@@ -62,6 +62,7 @@ def settle(layout, d, gamma, rule="blend"):
     return xy
 
 
+@settings(deadline=None)  # the first example loads the compiled rule (numba's cache)
 @given(grids, st.floats(1.0, 20.0), st.floats(0.0, 0.99))
 def test_the_equal_size_grid_is_a_fixed_point(cells, d, overlap):
     # gamma < 2 d, as the schema requires (grid.gamma_m below a footprint's side): with
@@ -136,7 +137,7 @@ def test_other_quadrants_follow_the_printed_rules_up_to_the_noted_typos(overlap)
     np.testing.assert_allclose(quadrant((-1, 1), h, v, d, gamma=g), [x, y], atol=GEOM_TOL_M)
 
 
-@settings(max_examples=60)
+@settings(max_examples=60, deadline=None)
 @given(
     grids,
     st.lists(st.floats(6.0, 15.0), min_size=49, max_size=49),
@@ -154,6 +155,7 @@ def test_agents_at_their_references_leave_no_gap(cells, sizes, gamma, rule):
     assert not disconnected[0] and not holes[0]
 
 
+@settings(deadline=None)
 @given(grids, st.lists(st.floats(6.0, 15.0), min_size=49, max_size=49), st.floats(0.0, 4.0))
 def test_mirroring_the_swarm_mirrors_the_references(cells, sizes, gamma):
     layout = GridLayout.from_cells(cells)

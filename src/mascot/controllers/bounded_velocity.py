@@ -14,7 +14,8 @@ which is what keeps v inside the bound in continuous time; a discrete integrator
 step onto or past M, so velocities are first clipped to (1 - 1e-12) M, where the law is
 defined and pushes back inward. The law is one numba ufunc: each agent applies it to its own
 three axes every control step, where NumPy's per-call overhead on 3-vectors cost four times
-the arithmetic.
+the arithmetic. It is called as the NumPy ufunc numba built (`.ufunc`): numba's dynamic
+wrapper around it costs another 7 us per call, more than the law.
 """
 
 from __future__ import annotations
@@ -40,6 +41,9 @@ def _law(c: float, v: float, c_ref: float, kp: float, kd: float, m: float) -> fl
     return -kd * gain * sin * cos - gain * kp * cos * cos * v_over_tan * (c - c_ref)
 
 
+_LAW = _law.ufunc  # every signature is compiled above: the plain NumPy ufunc
+
+
 def bounded_velocity_control(
     position: np.ndarray,
     velocity: np.ndarray,
@@ -53,7 +57,7 @@ def bounded_velocity_control(
 
     position, reference m; velocity m/s (|v| < m); kp 1/s^2 > 0; kd 1/s > 0; m m/s > 0.
     """
-    return _law(position, velocity, reference, kp, kd, m)
+    return _LAW(position, velocity, reference, kp, kd, m)
 
 
 def to_xi(position: np.ndarray, velocity: np.ndarray, *, m: float) -> tuple[np.ndarray, np.ndarray]:

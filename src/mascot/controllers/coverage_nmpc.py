@@ -1,4 +1,4 @@
-"""Per-agent coverage NMPC of the leader-follower swarm, thesis Sec. 4.2-4.4.
+"""Per-agent coverage NMPC of the leader-follower swarm, thesis Sec. 4.2-4.4, in stage form.
 
 Each agent i solves, every sample, Eqs. (4.2)-(4.7) for the single integrator (4.1) with the
 cost of its role and of the swarm state (Sec. 4.3):
@@ -8,13 +8,25 @@ cost of its role and of the swarm state (Sec. 4.3):
 - leader, recovery  J_1,S = w_z J_z + w_u J_u + w_du J_du                  (4.16)
 - follower, recovery J_i,S = w_l J_l + w_z J_z + w_f J_f                   (4.17)
 
-The weights are parameters of one problem per role, so switching state never rebuilds a solver
-and the RTI warm start carries over.
+The problem is stated once per role and settings as a `StageOcp` (`controllers.ocp`), the form
+every backend solves (`nmpc.backend`: rti, exact, acados), and solved through the one `Mpc`
+(`controllers.mpc`) with its fallback policy. The weights are parameters, so switching state
+never rebuilds a solver and the RTI warm start carries over; every agent of a role shares the
+problem (and its compiled functions).
+
+Stage form. State x = [s, u_prev] (6): the position (4.1) and the input applied at the previous
+sample, so J_du (4.14) and the rate bound (4.7) are stage-wise (cost coupling across stages is
+what structure-exploiting solvers mishandle). Inputs u_l over the control horizon N_c, then held
+(`StageOcp.control_horizon`: the thesis' u(t+k) = u(t+N_c-1), k >= N_c). Stage l costs the
+state x_l (J_z, J_l, J_f at l = 1..Np-1, the terminal cost at Np) and the input u_l (J_u, J_du
+at l < N_c): the stage-varying W_l of the stage form is 1 where the thesis' sums reach and 0
+where they do not, and the role's weights (4.9)-(4.17) are parameters inside the residuals.
 
 Reformulations (the thesis' costs are non-smooth):
 
-- J_p (4.11), a sum of infinity norms, is written exactly with epigraph variables t_k >= |e_x|,
-  t_k >= |e_y| and the linear cost w_p sum_k t_k.
+- J_p (4.11), a sum of infinity norms, is written exactly with epigraph variables: the
+  leader's input carries t_l, with t_l >= |e_x|, t_l >= |e_y| for e = X(t+l+1) - X-bar(t+l+1)
+  (hard stage rows g), and the linear stage cost w_p t_l.
 - J_l (4.15) and J_f (4.18) square (||.||_inf - c), which is not convex in the norm, so an
   epigraph would change the cost (it could not penalise being too close). They use a smooth
   infinity norm instead: |a| ~ sqrt(a^2 + eps^2) and max(a, b) ~ (a + b + sqrt((a-b)^2 + eps^2))/2,
@@ -23,31 +35,33 @@ Reformulations (the thesis' costs are non-smooth):
   MPC cost (MATLAB's nlmpc, which the thesis used, weights squared errors); J_z of a scalar
   would otherwise be an absolute value.
 - The collision constraint (4.5) is kept for followers against every other agent's broadcast
-  prediction, softened by one slack per neighbour with an exact (linear) penalty so a QP is
-  never infeasible; `min_distance_m` in the metrics reports what was achieved.
+  prediction, softened by one slack per neighbour with an exact (linear) penalty (the soft rows
+  h of the stage form), so a QP is never infeasible; `min_distance_m` in the metrics reports
+  what was achieved.
 
-Inputs after the control horizon are held: u(t+k) = u(t+Nc-1) for k >= Nc. The reference
-altitude is the one mapped from the bandwidth measured at the agent's current position
-(a measurable disturbance, Sec. 4.5), held over the horizon.
+The reference altitude is the one mapped from the bandwidth measured at the agent's current
+position (a measurable disturbance, Sec. 4.5), held over the horizon.
 """
 
 from __future__ import annotations
 
-import warnings
+import functools
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from mascot.controllers.nmpc import Backend, NlpProblem, NmpcSolver, make_solver
-from mascot.errors import SolverFallbackWarning
+from mascot.controllers.mpc import Mpc, MpcBackend
+from mascot.controllers.ocp import OcpSolution, StageOcp
 from mascot.models.dynamics import SingleIntegrator
 
 __all__ = [
     "AgentLimits",
     "CoverageNmpc",
-    "LEADER_WEIGHT_NAMES",
+    "CoverageSettings",
     "FOLLOWER_WEIGHT_NAMES",
+    "LEADER_WEIGHT_NAMES",
+    "coverage_ocp",
     "smooth_inf_norm",
 ]
 
@@ -66,6 +80,24 @@ class AgentLimits:
     z_max: float  # m
 
 
+@dataclass(frozen=True)
+class CoverageSettings:
+    """What fixes one agent's problem: its role, the swarm's size, the horizons, its limits,
+    the model (the plant's own object) and the constants of (4.5), (4.15), (4.18)."""
+
+    leader: bool
+    n_agents: int
+    model: SingleIntegrator
+    limits: AgentLimits
+    n_p: int
+    n_c: int
+    r_overlap: float
+    r_safe: float
+    tan_half_aperture: float
+    smooth_eps: float
+    collision_penalty: float
+
+
 def smooth_inf_norm(dx, dy, eps: float):
     """Smooth over-estimate of max(|dx|, |dy|), error in [0, 1.5 eps] (see module docstring)."""
     ax = ca.sqrt(dx * dx + eps * eps)
@@ -73,22 +105,109 @@ def smooth_inf_norm(dx, dy, eps: float):
     return 0.5 * (ax + ay + ca.sqrt((ax - ay) ** 2 + eps * eps))
 
 
-def _predict(model: SingleIntegrator, s0, inputs, *, n_p: int):
-    """States s(t+1..t+Np) of the model (4.1) with inputs held after the control horizon,
-    (3, Np): the CasADi twin of the step the plant integrates."""
-    n_c = len(inputs)
-    states, s = [], s0
-    for k in range(n_p):
-        s = model.step_casadi(s, inputs[min(k, n_c - 1)])
-        states.append(s)
-    return ca.horzcat(*states)
+@functools.lru_cache(maxsize=32)
+def coverage_ocp(cfg: CoverageSettings) -> StageOcp:
+    """The stage-form problem of one agent (module docstring), stated once per settings.
+
+    Stage parameter p_l: leader [z_ref, w_p, w_z, w_u, w_du, X-bar(t+l+1) (2)]; follower
+    [z_ref, w_l, w_z, w_u, w_du, w_f, the others' predicted positions at t+l (3 (N-1), leader
+    first), the actuation-graph mask (N-1)]. Residuals y = [the state's (J_z, J_l, J_f), the
+    input's (J_u, J_du)].
+    """
+    lim, model = cfg.limits, cfg.model
+    x = ca.SX.sym("x", 6)
+    s, u_prev = x[:3], x[3:]
+    n_u = 4 if cfg.leader else 3
+    u = ca.SX.sym("u", n_u)
+    v = u[:3]
+    n_o = cfg.n_agents - 1
+    n_w = len(LEADER_WEIGHT_NAMES if cfg.leader else FOLLOWER_WEIGHT_NAMES)
+    p = ca.SX.sym("p", 1 + n_w + (2 if cfg.leader else 4 * n_o))
+    z_ref, wts = p[0], [p[1 + i] for i in range(n_w)]
+    x_next = ca.vertcat(model.step_casadi(s, v), v)
+    rate = [] if not np.isfinite(lim.du_max) else [v - u_prev]  # (4.7)
+    box_u = [lim.uxy_max, lim.uxy_max, lim.uz_max]
+
+    if cfg.leader:
+        w_p, w_z, w_u, w_du = wts
+        state_res = [ca.sqrt(w_z) * (s[2] - z_ref)]
+        y = ca.vertcat(*state_res, ca.sqrt(w_u) * v, ca.sqrt(w_du) * (v - u_prev))
+        y_e = ca.vertcat(*state_res)
+        t, ref = u[3], p[1 + n_w : 3 + n_w]
+        e = model.step_casadi(s, v)[:2] - ref  # X(t+l+1) - X-bar(t+l+1), Eq. (4.11)
+        g = ca.vertcat(*rate, t - e[0], t + e[0], t - e[1], t + e[1])
+        n_rate = 3 * len(rate)
+        lbg = np.concatenate([np.full(n_rate, -lim.du_max), np.zeros(4)])
+        ubg = np.concatenate([np.full(n_rate, lim.du_max), np.full(4, np.inf)])
+        h, pen = ca.SX(0, 1), np.zeros(0)
+        lbu, ubu = np.array([*(-b for b in box_u), 0.0]), np.array([*box_u, np.inf])
+        c = w_p * t
+    else:
+        w_l, w_z, w_u, w_du, w_f = wts
+        others = [p[1 + n_w + 3 * j : 4 + n_w + 3 * j] for j in range(n_o)]
+        mask = p[1 + n_w + 3 * n_o :]
+
+        def overlap(other):  # ||X_i - X_j||_inf - r (R_i + R_j), Eqs. (4.15), (4.18)
+            norm = smooth_inf_norm(s[0] - other[0], s[1] - other[1], cfg.smooth_eps)
+            return norm - cfg.r_overlap * cfg.tan_half_aperture * (s[2] + other[2])
+
+        state_res = [
+            ca.sqrt(w_z) * (s[2] - z_ref),
+            ca.sqrt(w_l) * overlap(others[0]),
+            *(ca.sqrt(w_f * mask[j]) * overlap(o) for j, o in enumerate(others)),
+        ]
+        y = ca.vertcat(*state_res, ca.sqrt(w_u) * v, ca.sqrt(w_du) * (v - u_prev))
+        y_e = ca.vertcat(*state_res)
+        g = ca.vertcat(*rate)
+        lbg, ubg = np.full(3 * len(rate), -lim.du_max), np.full(3 * len(rate), lim.du_max)
+
+        def dist(o):  # (4.5), softened
+            return ca.sqrt((s[0] - o[0]) ** 2 + (s[1] - o[1]) ** 2 + cfg.smooth_eps**2)
+
+        h = ca.vertcat(*(dist(o) - 2 * cfg.r_safe for o in others))
+        pen = np.full(n_o, cfg.collision_penalty)
+        lbu, ubu = -np.array(box_u), np.array(box_u)
+        c = None
+    # W_l: the state's residuals from stage 1 on (stage 0 is the measured state), the input's
+    # within the control horizon (inputs after it are held, Eq. (4.13) sums k < N_c).
+    stage = np.arange(cfg.n_p)[:, None]
+    w = np.hstack(
+        [np.broadcast_to(stage >= 1, (cfg.n_p, len(state_res))),
+         np.broadcast_to(stage < cfg.n_c, (cfg.n_p, 6))]
+    ).astype(float)  # fmt: skip
+    return StageOcp(
+        x=x,
+        u=u,
+        p=p,
+        x_next=x_next,
+        y=y,
+        w=w,
+        y_e=y_e,
+        w_e=np.ones(int(y_e.numel())),
+        h=h,
+        z1=pen,
+        # A small quadratic slack term keeps the QP strictly convex; the linear one is exact.
+        z2=pen,
+        lbu=lbu,
+        ubu=ubu,
+        idxbx=(2,),
+        lbx=np.array([lim.z_min]),
+        ubx=np.array([lim.z_max]),
+        horizon=cfg.n_p,
+        g=g,
+        lbg=lbg,
+        ubg=ubg,
+        c=c,
+        control_horizon=cfg.n_c,
+        held=(0, 1, 2),
+    )
 
 
 class CoverageNmpc:
     """NMPC of one agent (leader if ``index == 0``) of an N-agent swarm.
 
-    Constructors store, methods work: the warm start and the last applied input are the only
-    state kept between samples, and `reset()` clears them.
+    Constructors store, methods work: the solver's warm start, its failures and the last
+    applied input are the only state kept between samples, and `reset()` clears them.
     """
 
     def __init__(
@@ -105,7 +224,7 @@ class CoverageNmpc:
         tan_half_aperture: float,
         smooth_eps: float,
         collision_penalty: float,
-        backend: Backend = "rti",
+        backend: MpcBackend = "rti",
     ) -> None:
         self.index = index
         self.n_agents = n_agents
@@ -115,126 +234,38 @@ class CoverageNmpc:
         self.n_p = n_p
         self.n_c = n_c
         self.is_leader = index == 0
-        build = self._leader_problem if self.is_leader else self._follower_problem
-        self.problem = build(
+        settings = CoverageSettings(
+            leader=self.is_leader,
+            n_agents=n_agents,
+            model=model,
+            limits=limits,
+            n_p=n_p,
+            n_c=n_c,
             r_overlap=r_overlap,
             r_safe=r_safe,
-            tan_half=tan_half_aperture,
-            eps=smooth_eps,
-            penalty=collision_penalty,
+            tan_half_aperture=tan_half_aperture,
+            smooth_eps=smooth_eps,
+            collision_penalty=collision_penalty,
         )
-        self.solver: NmpcSolver = make_solver(self.problem, backend)
+        self.ocp_settings = settings
+        self.ocp = coverage_ocp(settings)
+        n_u = self.ocp.n_u
+        rate = np.full(n_u, np.inf)
+        rate[:3] = limits.du_max if np.isfinite(limits.du_max) else np.inf
+        # Braking after failed solves: towards hover at the rate bound (4.7), at once without.
+        # The agent rolls its broadcast plan out itself (from the input it applied).
+        self.mpc = Mpc(self.ocp, backend, qp="piqp", hold=np.zeros(n_u), rate=rate, states=False)
+        self._x0 = np.zeros(6)
         self.reset()
 
-    # ----------------------------------------------------------------- problem statement
-    def _input_block(self):
-        u = ca.SX.sym("u", 3, self.n_c)
-        return u, [u[:, k] for k in range(self.n_c)]
-
-    def _common_terms(self, s0, u_prev, z_ref, w_z, w_u, w_du, inputs, states):
-        """Residuals of J_z, J_u, J_du and rows of (4.4), (4.7): shared by both roles."""
-        res = [ca.sqrt(2 * w_z) * (states[2, :].T - z_ref)]
-        g, lbg, ubg = [], [], []
-        previous = u_prev
-        for u_k in inputs:
-            res.append(ca.sqrt(2 * w_u) * u_k)
-            res.append(ca.sqrt(2 * w_du) * (u_k - previous))
-            if np.isfinite(self.limits.du_max):  # (4.7); ch. 5 omits it (Sec. 5.2)
-                g.append(u_k - previous)
-                lbg.append(-self.limits.du_max * ca.DM.ones(3))
-                ubg.append(self.limits.du_max * ca.DM.ones(3))
-            previous = u_k
-        g.append(states[2, :].T)
-        lbg.append(self.limits.z_min * ca.DM.ones(self.n_p))
-        ubg.append(self.limits.z_max * ca.DM.ones(self.n_p))
-        return res, g, lbg, ubg
-
-    def _input_bounds(self):
-        lim = self.limits
-        one = [lim.uxy_max, lim.uxy_max, lim.uz_max]
-        ub = ca.DM(one * self.n_c)
-        return -ub, ub
-
-    def _assemble(self, u, extra, extra_cost, p, res, g, lbg, ubg) -> NlpProblem:
-        """w = [inputs, extra] with extra >= 0 costing `extra_cost` each (linearly): the
-        epigraph variables of the leader, the collision slacks of a follower."""
-        lbu, ubu = self._input_bounds()
-        n_extra = int(extra.numel())
-        return NlpProblem(
-            w=ca.vertcat(ca.vec(u), extra),
-            p=p,
-            residuals=ca.vertcat(*res),
-            linear_cost=ca.vertcat(ca.SX.zeros(3 * self.n_c), extra_cost * ca.SX.ones(n_extra)),
-            g=ca.vertcat(*g),
-            lbg=ca.vertcat(*lbg),
-            ubg=ca.vertcat(*ubg),
-            lbw=ca.vertcat(lbu, ca.DM.zeros(n_extra)),
-            ubw=ca.vertcat(ubu, np.inf * ca.DM.ones(n_extra)),
-        )
-
-    def _leader_problem(self, **_) -> NlpProblem:
-        n_p = self.n_p
-        s0, u_prev = ca.SX.sym("s0", 3), ca.SX.sym("u_prev", 3)
-        z_ref = ca.SX.sym("z_ref")
-        x_ref = ca.SX.sym("x_ref", 2, n_p)  # path reference X-bar(t+k), k = 1..Np
-        weights = ca.SX.sym("weights", len(LEADER_WEIGHT_NAMES))
-        w_p, w_z, w_u, w_du = (weights[i] for i in range(4))
-        u, inputs = self._input_block()
-        t_epi = ca.SX.sym("t", n_p)
-        states = _predict(self.model, s0, inputs, n_p=n_p)
-        res, g, lbg, ubg = self._common_terms(s0, u_prev, z_ref, w_z, w_u, w_du, inputs, states)
-        err = states[:2, :] - x_ref
-        for k in range(n_p):  # epigraph of ||X - X-bar||_inf, Eq. (4.11)
-            g.append(ca.vertcat(err[:, k] - t_epi[k], -err[:, k] - t_epi[k]))
-            lbg.append(-np.inf * ca.DM.ones(4))
-            ubg.append(ca.DM.zeros(4))
-        p = ca.vertcat(s0, u_prev, z_ref, ca.vec(x_ref), weights)
-        return self._assemble(u, t_epi, w_p, p, res, g, lbg, ubg)
-
-    def _follower_problem(self, *, r_overlap, r_safe, tan_half, eps, penalty) -> NlpProblem:
-        n_p, n_o = self.n_p, self.n_agents - 1
-        s0, u_prev = ca.SX.sym("s0", 3), ca.SX.sym("u_prev", 3)
-        z_ref = ca.SX.sym("z_ref")
-        weights = ca.SX.sym("weights", len(FOLLOWER_WEIGHT_NAMES))
-        w_l, w_z, w_u, w_du, w_f = (weights[i] for i in range(5))
-        # Predictions of the other agents (leader first), X_j(t+k), k = 1..Np, from the
-        # previous sample's broadcast; `neighbour` masks the actuation-graph neighbours of J_f.
-        others = [ca.SX.sym(f"other{j}", 3, n_p) for j in range(n_o)]
-        neighbour = ca.SX.sym("neighbour", n_o)
-        u, inputs = self._input_block()
-        slack = ca.SX.sym("slack", n_o)
-        states = _predict(self.model, s0, inputs, n_p=n_p)
-        res, g, lbg, ubg = self._common_terms(s0, u_prev, z_ref, w_z, w_u, w_du, inputs, states)
-
-        def overlap_residual(other):  # ||X_i - X_j||_inf - r (R_i + R_j), Eqs. (4.15), (4.18)
-            d = states[:2, :] - other[:2, :]
-            norm = smooth_inf_norm(d[0, :], d[1, :], eps)
-            return (norm - r_overlap * tan_half * (states[2, :] + other[2, :])).T
-
-        res.append(ca.sqrt(2 * w_l) * overlap_residual(others[0]))
-        for j, other in enumerate(others):
-            res.append(ca.sqrt(2 * w_f * neighbour[j]) * overlap_residual(other))
-            d = states[:2, :] - other[:2, :]
-            dist = ca.sqrt(d[0, :] ** 2 + d[1, :] ** 2 + eps * eps)
-            g.append(dist.T + slack[j])  # (4.5), softened
-            lbg.append(2 * r_safe * ca.DM.ones(n_p))
-            ubg.append(np.inf * ca.DM.ones(n_p))
-        # A small quadratic slack term keeps the QP strictly convex; the linear one is exact.
-        res.append(np.sqrt(2 * penalty) * slack)
-        p = ca.vertcat(s0, u_prev, z_ref, weights, *[ca.vec(o) for o in others], neighbour)
-        return self._assemble(u, slack, penalty, p, res, g, lbg, ubg)
-
-    # ----------------------------------------------------------------------- runtime
     def reset(self) -> None:
         """Forget the warm start and the last input (agent at rest)."""
-        self._w = np.zeros(self.problem.n_w)
+        self.mpc.reset()
         self._u_prev = np.zeros(3)
-        self._failures_in_a_row = 0
-        self._warned = False
+        self._inputs = np.zeros((self.n_p, 3))
 
     def parameters(
         self,
-        s0: np.ndarray,
         z_ref: float,
         weights: np.ndarray,
         *,
@@ -242,69 +273,48 @@ class CoverageNmpc:
         others: np.ndarray | None = None,
         neighbour_mask: np.ndarray | None = None,
     ) -> np.ndarray:
-        """Parameter vector p of this agent's problem.
+        """Stage parameters (Np+1, n_p) of this agent's problem.
 
-        s0 (3,) m; z_ref m; weights in the order of LEADER/FOLLOWER_WEIGHT_NAMES;
-        leader: path_ref (Np, 2) m; follower: others (N-1, Np, 3) m (leader first) and
-        neighbour_mask (N-1,) in {0, 1}.
+        z_ref m; weights in the order of LEADER/FOLLOWER_WEIGHT_NAMES; leader: path_ref
+        X-bar(t+1..t+Np) (Np, 2) m; follower: others X_j(t+1..t+Np) (N-1, Np, 3) m (leader
+        first) and neighbour_mask (N-1,) in {0, 1}.
         """
-        head = [s0, self._u_prev, [z_ref]]
+        n = self.n_p + 1
+        head = np.tile(np.concatenate([[z_ref], weights]), (n, 1))
         if self.is_leader:
-            return np.concatenate([*head, np.ravel(path_ref), weights])
-        # CasADi vec() is column-major: each (3, Np) block flattens state-by-state per k.
-        return np.concatenate([*head, weights, np.ravel(others), neighbour_mask])
+            # Stage l's epigraph rows bound the state at l + 1; the last stage has none.
+            ref = np.vstack([path_ref, path_ref[-1:]])
+            return np.hstack([head, ref])
+        # Stage l holds the others at t + l (stage 0, which costs nothing of the state, t + 1).
+        at = np.concatenate([others[:, :1], others], axis=1)  # (N-1, Np+1, 3)
+        flat = np.transpose(at, (1, 0, 2)).reshape(n, -1)
+        return np.hstack([head, flat, np.tile(neighbour_mask, (n, 1))])
 
-    def _warm_start(self) -> np.ndarray:
-        """Shift the previous solution one sample (inputs beyond Nc are held)."""
-        w = self._w.copy()
-        u = w[: 3 * self.n_c].reshape(self.n_c, 3)
-        u[:-1] = u[1:].copy()
-        w[: 3 * self.n_c] = u.ravel()
-        return w
-
-    def compute(self, p: np.ndarray) -> tuple[np.ndarray, bool]:
-        """Solve once for parameters `p`; return the input to apply (3,) and solver success.
-
-        A failed solve falls back to the shifted previous plan; once that plan is used up
-        (Nc failures in a row) the agent brakes towards hover within |Delta u| <= du_max.
-        """
-        w0 = self._warm_start()
-        result = self.solver.solve(w0, p)
-        if result.success:
-            self._w = result.w
-            self._failures_in_a_row = 0
-            u = result.w[:3]
-        else:
-            self._failures_in_a_row += 1
-            self._w = w0
-            if not self._warned:
-                self._warned = True
-                warnings.warn(
-                    f"agent {self.index}: NMPC solve failed ({result.status}); applying the "
-                    "shifted previous plan (further failures are counted, not reported)",
-                    SolverFallbackWarning,
-                    stacklevel=2,
-                )
-            if self._failures_in_a_row < self.n_c:
-                u = w0[:3]
-            else:
-                u = self._u_prev - np.clip(self._u_prev, -self.limits.du_max, self.limits.du_max)
-        self._u_prev = np.array(u, dtype=float)
-        return self._u_prev, result.success
+    def compute(self, s0: np.ndarray, params: np.ndarray) -> tuple[np.ndarray, bool]:
+        """Solve once from the measured position s0 (3,) m with stage parameters `params`;
+        return the input to apply (3,) and solver success (a failure is the fallback's input,
+        `controllers.mpc`)."""
+        self._x0[:3] = s0
+        self._x0[3:] = self._u_prev
+        sol: OcpSolution = self.mpc.solve(self._x0, params)
+        self._inputs = sol.inputs[:, :3]
+        self._u_prev = np.array(self._inputs[0], dtype=float)
+        return self._u_prev, sol.success
 
     def applied(self, u: np.ndarray) -> None:
         """Record the input actually applied (the safety filter may have changed the one
         `compute` returned): the next solve's Delta u bound (4.7) and J_du start from it."""
         self._u_prev = np.array(u, dtype=float)
+        self.mpc.applied(self._u_prev)
 
     def planned_inputs(self) -> np.ndarray:
-        """The current plan u(t..t+Nc-1), (Nc, 3) m/s."""
-        return self._w[: 3 * self.n_c].reshape(self.n_c, 3)
+        """The current plan u(t..t+Np-1), (Np, 3) m/s (held after Nc)."""
+        return self._inputs
 
     def predicted_states(self, s0: np.ndarray, n_steps: int) -> np.ndarray:
-        """States s(t+1..t+n_steps) of the current plan from s0, inputs held after Nc; (n, 3).
+        """States s(t+1..t+n_steps) of the current plan from s0, the last input held; (n, 3).
 
         The first input is the one applied (see `applied`), the rest the plan's."""
-        u = self.planned_inputs().copy()
+        u = self._inputs.copy()
         u[0] = self._u_prev
-        return self.model.rollout(s0, u[np.minimum(np.arange(n_steps), self.n_c - 1)])
+        return self.model.rollout(s0, u[np.minimum(np.arange(n_steps), self.n_p - 1)])

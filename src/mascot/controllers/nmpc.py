@@ -103,19 +103,18 @@ def _rti_function(problem: NlpProblem) -> ca.Function:
     hess = ca.mtimes(jac_r.T, jac_r) + _HESSIAN_REGULARISATION * ca.SX.eye(problem.n_w)
     grad = ca.mtimes(jac_r.T, r - ca.mtimes(jac_r, w)) + problem.linear_cost
     offset = problem.g - ca.mtimes(jac_g, w)
-    return ca.Function(
-        "rti_qp",
-        [w, p],
-        [
-            ca.densify(hess),
-            ca.densify(grad),
-            ca.densify(jac_g),
-            ca.densify(problem.lbg - offset),
-            ca.densify(problem.ubg - offset),
-            ca.densify(problem.lbw),
-            ca.densify(problem.ubw),
-        ],
-    )
+    outputs = [
+        ca.densify(hess),
+        ca.densify(grad),
+        ca.densify(jac_g),
+        ca.densify(problem.lbg - offset),
+        ca.densify(problem.ubg - offset),
+        ca.densify(problem.lbw),
+        ca.densify(problem.ubw),
+    ]
+    # Common subexpressions computed once (the same operations on the same values: the same
+    # numbers, about 10 % fewer instructions for the ch. 4 and ch. 6 problems).
+    return ca.Function("rti_qp", [w, p], ca.cse(outputs))
 
 
 class RtiSolver:

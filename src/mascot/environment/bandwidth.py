@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+from numba import njit
 
 __all__ = ["BandwidthField", "HotspotField", "SampledField", "StepField", "reference_altitude"]
 
@@ -34,6 +35,29 @@ def _grid_nodes(
     nx = int(np.ceil((xmax - xmin) / cell_m)) + 1
     ny = int(np.ceil((ymax - ymin) / cell_m)) + 1
     return xmin + cell_m * np.arange(nx), ymin + cell_m * np.arange(ny)
+
+
+@njit(cache=True)
+def _interpolate(values, x0, y0, cell, nearest, xs, ys):  # pragma: no cover (compiled)
+    """`BandwidthField.__call__` point by point, compiled (a swarm samples its field at every
+    control step: NumPy's per-call overhead on a few points cost more than the arithmetic).
+    Points are clipped onto the grid; bilinear between the four nodes around, or the nearest
+    node (round half to even, as NumPy's rint)."""
+    ny, nx = values.shape
+    out = np.empty(len(xs))
+    for i in range(len(xs)):
+        fx = min(max((xs[i] - x0) / cell, 0.0), nx - 1.0)
+        fy = min(max((ys[i] - y0) / cell, 0.0), ny - 1.0)
+        if nearest:
+            out[i] = values[int(np.rint(fy)), int(np.rint(fx))]
+            continue
+        ix = min(int(fx), nx - 2)
+        iy = min(int(fy), ny - 2)
+        tx, ty = fx - ix, fy - iy
+        out[i] = (1 - ty) * ((1 - tx) * values[iy, ix] + tx * values[iy, ix + 1]) + ty * (
+            (1 - tx) * values[iy + 1, ix] + tx * values[iy + 1, ix + 1]
+        )
+    return out
 
 
 @dataclass(frozen=True)
@@ -64,18 +88,21 @@ class BandwidthField:
 
     def __call__(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Bandwidth at points (x, y) m, kbit/s; points outside the grid take the border value."""
-        ny, nx = self.values.shape
-        fx = np.clip((np.asarray(x, dtype=float) - self.x0) / self.cell_m, 0.0, nx - 1.0)
-        fy = np.clip((np.asarray(y, dtype=float) - self.y0) / self.cell_m, 0.0, ny - 1.0)
-        if self.interpolation == "nearest":
-            return self.values[np.rint(fy).astype(int), np.rint(fx).astype(int)]
-        ix = np.minimum(fx.astype(int), nx - 2)
-        iy = np.minimum(fy.astype(int), ny - 2)
-        tx, ty = fx - ix, fy - iy
-        v = self.values
-        return (1 - ty) * ((1 - tx) * v[iy, ix] + tx * v[iy, ix + 1]) + ty * (
-            (1 - tx) * v[iy + 1, ix] + tx * v[iy + 1, ix + 1]
-        )
+        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        if x.shape != y.shape:
+            x, y = np.broadcast_arrays(x, y)
+        shape = x.shape
+        xs, ys = x.ravel(), y.ravel()  # views where the points are contiguous already
+        out = _interpolate(self._nodes, self.x0, self.y0, self.cell_m, self._nearest, xs, ys)
+        return out.reshape(shape)[()]  # a scalar for scalar points
+
+    @property
+    def _nodes(self) -> np.ndarray:
+        return np.ascontiguousarray(self.values, dtype=float)
+
+    @property
+    def _nearest(self) -> bool:
+        return self.interpolation == "nearest"
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from mascot.errors import ConfigError
 
@@ -31,6 +32,7 @@ __all__ = [
     "check_admissible",
     "formation_offsets",
     "grid_reference",
+    "reference_from",
     "required_neighbours",
 ]
 
@@ -170,16 +172,29 @@ def grid_reference(
     if agent == 0:
         return float(leader_ref[0]), float(leader_ref[1])
     sx, sy = float(layout.sx[agent]), float(layout.sy[agent])
+    hx, hy, dh = h if sx != 0 else (0.0, 0.0, 0.0)
+    vx, vy, dv = v if sy != 0 else (0.0, 0.0, 0.0)
+    return reference_from(
+        sx, sy, d, hx, hy, dh, vx, vy, dv, float(leader_ref[0]), float(leader_ref[1]),
+        gamma, corner_rule == "thesis",
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def reference_from(sx, sy, d, hx, hy, dh, vx, vy, dv, lx, ly, gamma, thesis):  # pragma: no cover
+    """`grid_reference` of a follower on plain numbers, compiled (every agent calls it at every
+    control step): its quadrant signs sx, sy (+-1, or 0 on an axis), its half side d, the
+    neighbours' (x, y, half side) towards the vertical (h) and horizontal (v) axis (ignored
+    where the sign is 0), the leader's reference (lx, ly) m, gamma m, and whether the corner
+    rule is the thesis' abrupt one. Returns (x^r, y^r) m."""
     step = d - gamma
     # Mirrored neighbour coordinates: every quadrant reads like the first.
-    if sx != 0:
-        hx, hy, dh = h[0] * sx, h[1] * sy, h[2]
-    if sy != 0:
-        vx, vy, dv = v[0] * sx, v[1] * sy, v[2]
+    hx, hy = hx * sx, hy * sy
+    vx, vy = vx * sx, vy * sy
     if sx != 0 and sy != 0:
         depth = min(dh + dv - abs(hx - vx), dh + dv - abs(hy - vy))
-        if corner_rule == "thesis" or gamma == 0:
-            w = float(depth > 0)
+        if thesis or gamma == 0:
+            w = 1.0 if depth > 0 else 0.0
         else:
             w = min(max(depth, 0.0), gamma) / gamma  # clip first: no overflow for a tiny gamma
         ax, bx, ay, by = hx + dh, vx - dv, hy - dh, vy + dv
@@ -188,8 +203,8 @@ def grid_reference(
         return sx * (cx + step), sy * (cy + step)
     # Axis agents, (7.3)-(7.10): one neighbour, the other coordinate is the leader's.
     if sx != 0:
-        return sx * (hx + dh + step), float(leader_ref[1])
-    return float(leader_ref[0]), sy * (vy + dv + step)
+        return sx * (hx + dh + step), ly
+    return lx, sy * (vy + dv + step)
 
 
 def formation_offsets(layout: GridLayout, *, half_side: float, gamma: float) -> np.ndarray:

@@ -130,11 +130,16 @@ class LockstepExecutor:
         report_every = max(1, int(round(1.0 / ts)))
         horizon = max_steps * ts if horizon is None else horizon
         stopped = False
+        # Bound once: the loop below runs tens of agent calls per step.
+        steppers = [a.step for a in agents]
+        deliver, send, tick = transport.deliver, transport.send, transport.tick
+        everyone = list(range(n))
         for k in range(max_steps):
             t = k * ts
             measurements = self.sense(k, t, plant)
             schedules = [agent.schedule(k) for agent in agents]
-            n_rounds = max(len(s) for s in schedules)
+            lasts = [len(s) - 1 for s in schedules]
+            n_rounds = max(lasts) + 1
             if n_rounds > MAX_ROUNDS:
                 raise ProtocolError(
                     f"step {k}: a schedule of {n_rounds} rounds (at most {MAX_ROUNDS})"
@@ -142,34 +147,38 @@ class LockstepExecutor:
             command: list[np.ndarray | None] = [None] * n
             info: list[dict[str, Any]] = [{}] * n
             for r in range(n_rounds):
-                transport.tick(k, r)
-                active = [i for i in range(n) if r < len(schedules[i])]
+                tick(k, r)
+                active = everyone if min(lasts) >= r else [i for i in everyone if lasts[i] >= r]
                 # Inboxes first: what is posted in this round arrives in a later one.
-                inboxes = [transport.deliver(i) for i in active]
+                inboxes = [deliver(i) for i in active]
                 ctx = StepContext(k, t, r)
                 for i, inbox in zip(active, inboxes, strict=True):
-                    out = agents[i].step(ctx, measurements[i], inbox)
-                    allowed = schedules[i][r]
-                    for post in out.outbox:
-                        if type(post.message) not in allowed:
+                    cmd, outbox, out_info = steppers[i](ctx, measurements[i], inbox)
+                    if outbox:
+                        allowed = schedules[i][r]
+                        for message, to in outbox:
+                            if type(message) not in allowed:
+                                raise ProtocolError(
+                                    f"step {k}, round {r}: agent {i} posted a "
+                                    f"{type(message).__name__}, which its schedule does not "
+                                    "declare for the round"
+                                )
+                            send(message, to)
+                    if r == lasts[i]:
+                        if cmd is None:
                             raise ProtocolError(
-                                f"step {k}, round {r}: agent {i} posted a "
-                                f"{type(post.message).__name__}, which its schedule does not "
-                                "declare for the round"
+                                f"step {k}, round {r}: agent {i} returned no command in its "
+                                "last round"
                             )
-                        transport.send(post.message, post.to)
-                    last = r == len(schedules[i]) - 1
-                    if (out.command is None) == last:
+                        command[i], info[i] = cmd, out_info
+                    elif cmd is not None:
                         raise ProtocolError(
-                            f"step {k}, round {r}: agent {i} "
-                            + ("returned no command in its last round" if last else
-                               "returned a command before its last round")
-                        )  # fmt: skip
+                            f"step {k}, round {r}: agent {i} returned a command before its "
+                            "last round"
+                        )
                     if i in recorded:
-                        sent = [p.message for p in out.outbox]
-                        recorded[i].append(Call(ctx, measurements[i], inbox, out.command, sent))
-                    if last:
-                        command[i], info[i] = out.command, out.info
+                        sent = [p.message for p in outbox]
+                        recorded[i].append(Call(ctx, measurements[i], inbox, cmd, sent))
             u = np.array(command, dtype=float)
             states.append(plant.actuate(u).copy())
             commands.append(u)

@@ -49,13 +49,18 @@ class Message:
 
     TYPE_ID: ClassVar[int]
     _LAYOUT: ClassVar[tuple[tuple[str, str, tuple[int | None, ...]], ...]]
+    # The size of a type whose every field has a fixed size (None when an array varies).
+    _FIXED_NBYTES: ClassVar[int | None] = None
 
     sender: int
     stamp: int
 
     @property
     def nbytes(self) -> int:
-        """Size of `encode()`, bytes, from the layout alone."""
+        """Size of `encode()`, bytes, from the layout alone (counted per message sent, so a
+        fixed-size type's is computed once, at registration)."""
+        if self._FIXED_NBYTES is not None:
+            return self._FIXED_NBYTES
         n = _HEADER.size
         for name, kind, shape in self._layout():
             if kind == "array":
@@ -120,10 +125,18 @@ def message(type_id: int):
                 raise TypeError(f"{cls.__name__}.{f.name}: unsupported field type {kind}")
         cls.TYPE_ID = type_id
         cls._LAYOUT = tuple(layout)
+        fixed = all(kind != "array" or None not in shape for _, kind, shape in layout)
+        cls._FIXED_NBYTES = (
+            _HEADER.size
+            + sum(8 * int(np.prod(shape)) if kind == "array" else _SCALARS[kind].size
+                  for _, kind, shape in layout)
+            if fixed else None
+        )  # fmt: skip
         MESSAGE_TYPES[type_id] = cls
         return cls
 
     return register
+
 
 
 def decode(data: bytes) -> Message:

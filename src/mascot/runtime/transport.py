@@ -51,13 +51,14 @@ class Transport(Protocol):
 
 
 class _Counted:
-    """The traffic counters every transport keeps: what each sender has sent."""
+    """The traffic counters every transport keeps: what each sender has sent, what was lost
+    on the way to each recipient (Python lists: one increment per message sent)."""
 
     def _reset_counts(self, n_agents: int) -> None:
         self._n = n_agents
-        self._messages = np.zeros(n_agents, dtype=np.int64)
-        self._bytes = np.zeros(n_agents, dtype=np.int64)
-        self._lost = np.zeros(n_agents, dtype=np.int64)
+        self._messages = [0] * n_agents
+        self._bytes = [0] * n_agents
+        self._lost = [0] * n_agents
 
     def _count(self, message: Message) -> None:
         self._messages[message.sender] += 1
@@ -65,15 +66,15 @@ class _Counted:
 
     @property
     def messages_sent(self) -> np.ndarray:
-        return self._messages.copy()
+        return np.array(self._messages, dtype=np.int64)
 
     @property
     def bytes_sent(self) -> np.ndarray:
-        return self._bytes.copy()
+        return np.array(self._bytes, dtype=np.int64)
 
     @property
     def messages_lost(self) -> np.ndarray:
-        return self._lost.copy()
+        return np.array(self._lost, dtype=np.int64)
 
 
 class IdealTransport(_Counted):
@@ -91,12 +92,13 @@ class IdealTransport(_Counted):
         pass
 
     def send(self, message: Message, to: Sequence[int] | None) -> None:
-        self._count(message)
         sender = message.sender
-        targets = range(self._n) if to is None else to
-        for j in targets:
+        self._messages[sender] += 1
+        self._bytes[sender] += message.nbytes
+        inboxes = self._inboxes
+        for j in range(self._n) if to is None else to:
             if j != sender:
-                self._inboxes[j].append(message)
+                inboxes[j].append(message)
 
     def deliver(self, agent: int) -> list[Message]:
         inbox = self._inboxes[agent]

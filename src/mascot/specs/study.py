@@ -13,7 +13,20 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Reproduction", "Run", "over_seeds", "seed_runs", "stat"]
+__all__ = [
+    "LOSSES",
+    "Reproduction",
+    "Run",
+    "loss_runs",
+    "loss_summary",
+    "loss_table",
+    "over_seeds",
+    "seed_runs",
+    "stat",
+]
+
+# The channel losses every swarm's study flies (`comm.loss`, the same keys in every swarm).
+LOSSES = (0.0, 0.1, 0.2, 0.3)
 
 
 @dataclass(frozen=True)
@@ -57,3 +70,53 @@ def stat(values: list[float], digits: int = 2) -> str:
     a = np.asarray(values, dtype=float)
     mean = f"{a.mean():.{digits}f}"
     return mean if len(a) == 1 else f"{mean} ± {a.std(ddof=1):.{digits}f}"
+
+
+def loss_runs(scenario: str, seeds, overrides: tuple[str, ...] = ()) -> list[Run]:
+    """A shipped scenario at every loss of `LOSSES`, over `seeds` (labels loss<p>_seed<k>)."""
+    return [
+        Run(f"loss{p:.1f}_seed{s}", scenario, (*overrides, f"seed={s}", f"comm.loss={p}"))
+        for p in LOSSES
+        for s in seeds
+    ]
+
+
+def loss_summary(results: dict[str, dict], headline: tuple[str, ...]) -> dict:
+    """Per loss of `LOSSES`: each `headline` metric over the seeds, the smallest distance
+    between two agents in any run and the safety distance, the missions completed, the copies
+    lost, and (where the swarm has one) how many runs the safety filter decided on exact states
+    only (its guarantee held)."""
+    out = {}
+    for p in LOSSES:
+        runs = seed_runs(results, f"loss{p:.1f}")
+        exact = [m["safety_filter_exact_states"] for m in runs if "safety_filter_exact_states" in m]
+        out[f"{p:.1f}"] = {
+            "runs": len(runs),
+            **{key: [m[key] for m in runs] for key in headline},
+            "min_distance_m": min(m["min_distance_m"] for m in runs),
+            "safety_distance_m": runs[0]["safety_distance_m"],
+            "complete": sum(bool(m["mission_complete"]) for m in runs),
+            "messages_lost": [m["messages_lost"]["total"] for m in runs],
+            "safety_exact_runs": sum(exact) if exact else None,
+        }
+    return out
+
+
+def loss_table(summary: dict, headline: dict[str, tuple[str, int]], title: str) -> str:
+    """The markdown table of a `loss_summary`: `headline` maps each metric key to its column
+    name and decimals."""
+    cols = list(headline.values())
+    guarded = any(row["safety_exact_runs"] is not None for row in summary.values())
+    head = ["loss", *(name for name, _ in cols), "smallest distance (m)", "complete",
+            "copies lost per run"] + (["filter on exact states"] if guarded else [])  # fmt: skip
+    lines = [title, "", "| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
+    for p, row in summary.items():
+        n = row["runs"]
+        cells = [f"{float(p):.0%}"]
+        cells += [stat(row[key], digits) for key, (_, digits) in headline.items()]
+        cells += [f"{row['min_distance_m']:.2f}", f"{row['complete']}/{n}",
+                  f"{np.mean(row['messages_lost']):,.0f}"]  # fmt: skip
+        if guarded:
+            cells.append(f"{row['safety_exact_runs']}/{n}")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)

@@ -155,7 +155,7 @@ class CoverageAgent:
         """Solve, filter, plan the next broadcast; the command and the trace's info."""
         ctrl = self.controller
         t0 = time.perf_counter()
-        u, ok = ctrl.compute(p)
+        u, ok = ctrl.compute(m.position, p)
         solve_ms = (time.perf_counter() - t0) * 1e3
         active, stale = False, 0
         if self.safety is not None:
@@ -274,7 +274,7 @@ class LeaderAgent(CoverageAgent):
         ref = self.reference.horizon(k, swarm, self.recovery)
         z_ref = self.altitude(measurement.bandwidth)
         ctrl = self.controller
-        p = ctrl.parameters(measurement.position, z_ref, self.weights[state], path_ref=ref)
+        p = ctrl.parameters(z_ref, self.weights[state], path_ref=ref)
         out = self._decide(k, measurement, p, z_ref, {})
         out.info.update(self.reference.advance(self.recovery))
         return StepOutput(out.command, [Post(SwarmStateMsg(0, k, self.recovery))], out.info)
@@ -349,7 +349,6 @@ class FollowerAgent(CoverageAgent):
         state = "recovery" if self.recovery else "tracking"
         z_ref = self.altitude(measurement.bandwidth)
         p = self.controller.parameters(
-            measurement.position,
             z_ref,
             self.weights[state],
             others=self._predictions(k),

@@ -68,7 +68,7 @@ class WeightsConfig(_Strict):
 
 
 class NmpcConfig(_Strict):
-    backend: Literal["rti", "exact"] = "rti"
+    backend: Literal["rti", "exact", "acados"] = "rti"
     np: Annotated[int, Field(ge=1, le=50)] = 5
     nc: Annotated[int, Field(ge=1, le=50)] = 2
     r_overlap: Annotated[float, Field(gt=0, lt=1)] = 0.4

@@ -23,7 +23,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Literal, Protocol
+from typing import Any, Literal
 
 import numpy as np
 
@@ -35,7 +35,7 @@ from mascot.communication.triggers import (
     trajectory_deviation,
 )
 from mascot.controllers.formation_dmpc import FAR_M, StageParams
-from mascot.controllers.ocp import OcpSolution
+from mascot.controllers.mpc import Mpc
 from mascot.planners.trajectories import Trajectory
 from mascot.runtime.agent import Post, Schedule, StepContext, StepOutput
 from mascot.runtime.messages import Message
@@ -72,14 +72,6 @@ class TriggerConfig:
         return time_triggered(k, k_b)
 
 
-class OcpBackend(Protocol):
-    """What an agent needs of its solver (`controllers.ocp.OcpSolver` or acados')."""
-
-    def reset(self) -> None: ...
-
-    def solve(self, x0: np.ndarray, stage_params: np.ndarray) -> OcpSolution: ...
-
-
 class DmpcAgent:
     """Drone `index` (0: the leader, which tracks `reference`; others keep `offset` from it).
 
@@ -94,7 +86,7 @@ class DmpcAgent:
         *,
         index: int,
         n_agents: int,
-        solver: OcpBackend,
+        solver: Mpc,
         slots: int,
         ts: float,
         horizon: int,
@@ -225,6 +217,7 @@ class DmpcAgent:
         # is the bound itself past it.
         u = np.clip(sol.inputs[0], -self.v_max, self.v_max)
         self._u_prev = u
+        self.solver.applied(u)
         info: dict[str, Any] = {
             "broadcast": broadcast,
             "deviation": deviation,

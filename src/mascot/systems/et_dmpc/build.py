@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mascot.controllers.formation_dmpc import DmpcSettings, dmpc_ocp
+from mascot.controllers.mpc import Mpc, require_backend
 from mascot.environment.bandwidth import HotspotField
 from mascot.errors import ConfigError
 from mascot.models.dynamics import VelocityLag
@@ -156,13 +157,7 @@ def check_scenario(sc: EtDmpcScenario) -> None:
             "more than a run's trace may hold; shorten the path or settle_s"
         ) from None
     initial_states(sc)
-    if sc.nmpc.backend == "acados":
-        try:
-            from mascot.controllers.acados_backend import require_acados
-
-            require_acados()
-        except ImportError as exc:
-            raise ConfigError(f"nmpc.backend: {exc}") from None
+    require_backend(sc.nmpc.backend)
 
 
 def d_min(sc: EtDmpcScenario) -> float:
@@ -202,16 +197,10 @@ def settings(sc: EtDmpcScenario, slots: int, lag: VelocityLag) -> DmpcSettings:
     )
 
 
-def make_solver(sc: EtDmpcScenario, slots: int, lag: VelocityLag):
-    """One agent's NMPC on the scenario's backend."""
-    ocp = dmpc_ocp(settings(sc, slots, lag))
-    if sc.nmpc.backend == "acados":
-        from mascot.controllers.acados_backend import AcadosOcpBackend
-
-        return AcadosOcpBackend(ocp)
-    from mascot.controllers.ocp import OcpSolver
-
-    return OcpSolver(ocp, sc.nmpc.backend, qp=sc.nmpc.qp_solver)
+def make_solver(sc: EtDmpcScenario, slots: int, lag: VelocityLag) -> Mpc:
+    """One agent's NMPC on the scenario's backend, with the fallback policy of every MPC
+    (`controllers.mpc`: the shifted previous plan, then a zero velocity command)."""
+    return Mpc(dmpc_ocp(settings(sc, slots, lag)), sc.nmpc.backend, qp=sc.nmpc.qp_solver)
 
 
 def build_mission(sc: EtDmpcScenario) -> Mission:

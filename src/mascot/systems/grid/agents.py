@@ -5,9 +5,12 @@ grid (its cell, which neighbours it follows), the rendezvous lines, where every 
 off and, for the leader, the path; the others' states come in messages. A control step takes
 two exchange rounds (`schedule`):
 
-0. every agent broadcasts its measured state (`StateMsg`); once the mission may have
-   started, the leader also broadcasts its reference on the path for the next step
-   (`ReferenceMsg`, "shared with the leader's neighbours as soon as it is available");
+0. every agent sends its measured state (`StateMsg`): to everyone during the rendezvous
+   (whose end every agent decides from all states), to the agents that take their reference
+   from it in the mission (those whose neighbour towards an axis it is); once the mission may
+   have started, the leader also sends its reference on the path for the next step to the
+   agents on the axes, which take their other coordinate from it (`ReferenceMsg`, "shared
+   with the leader's neighbours as soon as it is available");
 1. each agent decides: during the rendezvous it follows its own line into its cell; the
    mission starts, for every agent at the same step, once all states it heard say that every
    agent is in its cell and nearly at rest (or the rendezvous has used its time budget); in
@@ -34,7 +37,7 @@ from typing import NamedTuple
 import numpy as np
 
 from mascot.controllers.bounded_velocity import bounded_velocity_control
-from mascot.planners.grid_formation import GridLayout, grid_reference
+from mascot.planners.grid_formation import GridLayout, reference_from
 from mascot.planners.paths import ArcLengthPath
 from mascot.planners.rendezvous import RendezvousLines
 from mascot.runtime.agent import Post, Schedule, StepContext, StepOutput
@@ -99,6 +102,12 @@ class GridAgent:
         self.start = np.array(start, dtype=float)
         self.rendezvous = rendezvous
         self.h, self.v = int(layout.h[index]), int(layout.v[index])
+        self._sx, self._sy = float(layout.sx[index]), float(layout.sy[index])
+        # Who reads this agent's state in the mission, and (leader) its reference.
+        reads_me = (layout.h == index) | (layout.v == index)
+        self._dependents = tuple(int(j) for j in np.flatnonzero(reads_me))
+        on_axis = (layout.sx == 0) | (layout.sy == 0)
+        self._axis_agents = tuple(int(j) for j in np.flatnonzero(on_axis) if j != 0)
         sends = {StateMsg, ReferenceMsg} if index == 0 else {StateMsg}
         self._schedule: Schedule = (frozenset(sends), _DECIDE)
         if index == 0:
@@ -111,10 +120,8 @@ class GridAgent:
     def reset(self, seed: int) -> None:
         self.mission_step: int | None = None if self.rendezvous else 0
         self.converged = self.rendezvous is None
-        n = self.layout.n_agents
-        self._pos = self.start.copy()  # every agent's newest state as this one knows it
-        self._vel = np.zeros((n, 3))
-        self._stamp = np.full(n, -1)
+        # Every agent's newest state as this one knows it (None: never heard).
+        self._states: list[StateMsg | None] = [None] * self.layout.n_agents
         self._leader_ref: np.ndarray | None = None
         self._ref_stamp = -1
 
@@ -130,22 +137,21 @@ class GridAgent:
 
     def _all_in_cells(self) -> bool:
         rv = self.rendezvous
-        if (self._stamp < 0).any():
+        if any(s is None for s in self._states):
             return False
-        in_cells = np.abs(self._pos[:, :2] - rv.lines.targets).max() <= rv.tolerance
-        return bool(in_cells and np.abs(self._vel).max() <= rv.tolerance)
+        pos = np.array([s.position for s in self._states])
+        vel = np.array([s.velocity for s in self._states])
+        in_cells = np.abs(pos[:, :2] - rv.lines.targets).max() <= rv.tolerance
+        return bool(in_cells and np.abs(vel).max() <= rv.tolerance)
 
     def _read(self, inbox: list[Message]) -> None:
+        states = self._states
         for msg in inbox:
             kind = type(msg)
             if kind is StateMsg:
-                j = msg.sender
-                if msg.stamp >= self._stamp[j]:
-                    self._pos[j], self._vel[j], self._stamp[j] = (
-                        msg.position,
-                        msg.velocity,
-                        msg.stamp,
-                    )
+                known = states[msg.sender]
+                if known is None or msg.stamp >= known.stamp:
+                    states[msg.sender] = msg
             elif kind is ReferenceMsg:
                 if msg.stamp >= self._ref_stamp:
                     self._leader_ref, self._ref_stamp = msg.point, msg.stamp
@@ -156,14 +162,13 @@ class GridAgent:
         k, me = ctx.k, self.index
         self._read(inbox)
         if ctx.round == 0:  # tell the others where I am
-            self._pos[me], self._vel[me], self._stamp[me] = (
-                measurement.position, measurement.velocity, k
-            )  # fmt: skip
-            outbox = [Post(StateMsg(me, k, measurement.position, measurement.velocity))]
+            own = StateMsg(me, k, measurement.position, measurement.velocity)
+            self._states[me] = own
+            outbox = [Post(own, None if self.mission_step is None else self._dependents)]
             if me == 0 and self._may_start(k):
                 step = self.mission_step or 0
                 self._leader_ref, self._ref_stamp = self.carrots[step + 1], k
-                outbox.append(Post(ReferenceMsg(0, k, self._leader_ref)))
+                outbox.append(Post(ReferenceMsg(0, k, self._leader_ref), self._axis_agents))
             return StepOutput(None, outbox, {})
         rv = self.rendezvous
         if self.mission_step is None:
@@ -189,28 +194,30 @@ class GridAgent:
 
     def _known(self, j: int, k: int) -> np.ndarray:
         """Agent j's position (3,) m as this one knows it at step k (module docstring)."""
-        stamp = self._stamp[j]
-        if stamp == k or stamp < 0:
-            return self._pos[j]
-        return self._pos[j] + (k - stamp) * self.ts * self._vel[j]
+        s = self._states[j]
+        if s is None:
+            return self.start[j]
+        if s.stamp == k:
+            return s.position
+        return s.position + (k - s.stamp) * self.ts * s.velocity
 
     def _mission_reference(self, k: int, m: Measurement) -> np.ndarray:
-        def state(j: int):
-            if j < 0:
-                return None
-            x, y, z = self._known(j, k)
-            return (x, y, self.tan_half * z)
-
-        d = self.tan_half * m.position[2]
-        leader_ref = self._leader_ref if self._leader_ref is not None else self._known(0, k)[:2]
-        x, y = grid_reference(
-            self.layout,
-            self.index,
-            d,
-            state(self.h),
-            state(self.v),
-            leader_ref,
-            gamma=self.gamma,
-            corner_rule=self.corner_rule,
-        )
-        return np.array([x, y, self.altitude(m.bandwidth)])
+        """(x^r, y^r) of (7.3)-(7.26) from the neighbours as this agent knows them, and the
+        altitude (4.19) of the bandwidth it measures."""
+        th = self.tan_half
+        z_ref = self.altitude(m.bandwidth)
+        if self.index == 0:
+            return np.array([self._leader_ref[0], self._leader_ref[1], z_ref])
+        hx = hy = dh = vx = vy = dv = 0.0
+        if self.h >= 0:
+            hx, hy, hz = self._known(self.h, k)
+            dh = th * hz
+        if self.v >= 0:
+            vx, vy, vz = self._known(self.v, k)
+            dv = th * vz
+        lead = self._leader_ref if self._leader_ref is not None else self._known(0, k)
+        x, y = reference_from(
+            self._sx, self._sy, th * m.position[2], hx, hy, dh, vx, vy, dv,
+            float(lead[0]), float(lead[1]), self.gamma, self.corner_rule == "thesis",
+        )  # fmt: skip
+        return np.array([x, y, z_ref])

@@ -10,7 +10,15 @@ import numpy as np
 from mascot.scenarios.comparison_schema import ComparisonFile
 from mascot.scenarios.files import EXPERIMENTS_DIR
 from mascot.scenarios.loading import read_toml, validate
-from mascot.specs.study import Reproduction, Run, over_seeds, stat
+from mascot.specs.study import (
+    Reproduction,
+    Run,
+    loss_runs,
+    loss_summary,
+    loss_table,
+    over_seeds,
+    stat,
+)
 
 __all__ = ["CH7", "ch7_runs", "ch7_summary", "render_ch7"]
 
@@ -28,8 +36,9 @@ def _comparison_runs() -> list[tuple[str, str, str, tuple[str, ...]]]:
 
 def ch7_runs(*, quick: bool = False) -> list[Run]:
     """The shipped mission; corner rule x leader speed; random-start rendezvous; every run of
-    the shipped comparison (grid, grid with the thesis' corner rule, NMPC) on the same ground.
-    Seeds 0..4 (0 and 1 with --quick)."""
+    the shipped comparison (grid, grid with the thesis' corner rule, NMPC) on the same ground;
+    beyond the thesis, the shipped mission at every channel loss of `LOSSES`. Seeds 0..4 (0
+    and 1 with --quick)."""
     seeds = range(2 if quick else 5)
     runs = [Run("mission", "ch7_grid_n9", keep_folder=True)]
     runs += [
@@ -46,7 +55,7 @@ def ch7_runs(*, quick: bool = False) -> list[Run]:
         Run(f"{name}_seed{s}", stem, (*sets, f"seed={s}"), keep_folder=s == 0)
         for _, name, stem, sets in _comparison_runs() for s in seeds
     ]  # fmt: skip
-    return runs
+    return runs + loss_runs("ch7_grid_n9", seeds)
 
 
 def ch7_summary(results: dict[str, dict], out_dir: Path) -> dict:
@@ -54,6 +63,8 @@ def ch7_summary(results: dict[str, dict], out_dir: Path) -> dict:
     from mascot.plots.comparison import comparison_figures
     from mascot.swarm.trace import SwarmTrace
 
+    loss = loss_summary(results, ("covered_area_in_target_m2", "coverage_gap_time_s"))
+    results = {k: m for k, m in results.items() if not k.startswith("loss")}  # the thesis' runs
     m = results["mission"]
     corner_keys = {
         "gap_time_s": "coverage_gap_time_s",
@@ -137,6 +148,7 @@ def ch7_summary(results: dict[str, dict], out_dir: Path) -> dict:
             min(m["min_distance_m"] for k, m in results.items() if "rendezvous" not in k),
             min(r["min_distance_m"] for r in rv),
         ),
+        "loss": loss,
     }
 
 
@@ -202,7 +214,18 @@ def render_ch7(s: dict) -> dict[str, str]:
             f"{sum(a > 1 for a in area)} of {len(area)} seeds); mean CP difference {stat(cp)} "
             f"(higher on {sum(c > 0 for c in cp)} of {len(cp)} seeds)."
         )
+    lost = loss_table(
+        s["loss"],
+        {
+            "covered_area_in_target_m2": ("covered area in the target (m²)", 0),
+            "coverage_gap_time_s": ("gap time (s)", 2),
+        },
+        "Beyond the thesis: the shipped grid mission on a lossy channel (`comm.loss`), 5 "
+        "bandwidth seeds per loss; an agent whose neighbour's state is missing takes the last "
+        "one, dead-reckoned at its velocity (`docs/architecture.md`).",
+    )
     return {
+        "loss": lost,
         "mission": "\n".join(mission),
         "corner_rule": "\n".join(corner),
         "rendezvous": "\n".join(rendezvous),

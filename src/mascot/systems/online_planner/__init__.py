@@ -40,6 +40,12 @@ def _plot(sc: OnlineCoverageScenario, result, folder: Path) -> None:
     )
 
 
+def _note(sc: OnlineCoverageScenario) -> str | None:
+    from mascot.swarm.leader_follower.wiring import lossy_channel_note
+
+    return lossy_channel_note(sc)
+
+
 SYSTEM = System(
     name="online_planner",
     chapter="5",
@@ -50,6 +56,7 @@ SYSTEM = System(
         _plot,
         lambda sc: sc.simulation.max_time_s,
         result=CoverageResult,
+        note=_note,
     ),
     studies={
         "ch5": (

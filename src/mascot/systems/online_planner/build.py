@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+from mascot.controllers.mpc import require_backend
 from mascot.errors import ConfigError
 from mascot.metrics.coverage_grid import CoverageGrid
 from mascot.planners.online_coverage import ConvexArea, OnlineCoveragePlanner, PlannerSettings
@@ -71,6 +72,7 @@ def check_scenario(sc: OnlineCoverageScenario) -> np.ndarray | None:
     """Every check beyond the schema; the online planner's start positions (None for the
     boustrophedon baseline, whose formation starts at its lanes' beginning)."""
     planner_area(sc)
+    require_backend(sc.nmpc.backend)
     if sc.planner.kind == "boustrophedon":
         baseline_plan(sc)
         return None

@@ -8,7 +8,15 @@ from pathlib import Path
 
 import numpy as np
 
-from mascot.specs.study import Reproduction, Run, seed_runs, stat
+from mascot.specs.study import (
+    Reproduction,
+    Run,
+    loss_runs,
+    loss_summary,
+    loss_table,
+    seed_runs,
+    stat,
+)
 
 __all__ = ["CH5", "ch5_runs", "ch5_summary", "render_ch5"]
 
@@ -62,7 +70,8 @@ def _sensitivity_sets(weight: str, value: float | None) -> tuple[str, ...]:
 def ch5_runs(*, quick: bool = False) -> list[Run]:
     """Rectangle missions for every N, the triangle and the pentagon over seeds 0..4 (seed 0
     with --quick, and N in {3, 6}); the two step profiles; the baseline on five of them; the
-    sensitivity sweeps (two values of each weight with --quick)."""
+    sensitivity sweeps (two values of each weight with --quick); beyond the thesis, the
+    rectangle N = 6 at every channel loss of `LOSSES`."""
     seeds = range(1 if quick else 5)
     sizes = (3, 6) if quick else SIZES
     keep = set(KEEP)
@@ -85,7 +94,7 @@ def ch5_runs(*, quick: bool = False) -> list[Run]:
         for v in values[1:3] if quick else values:
             runs.append(Run(f"sensitivity_{weight}_{v:g}", "ch5_rect_n3",
                             _sensitivity_sets(weight, v)))  # fmt: skip
-    return runs
+    return runs + loss_runs("ch5_rect_n6", seeds)
 
 
 def _mission(m: dict) -> dict:
@@ -129,6 +138,8 @@ def ch5_summary(results: dict[str, dict], out_dir: Path) -> dict:
     from mascot.systems.online_planner.study_plots import plot_coverage_curves
     from mascot.systems.online_planner.tuning import shared_values
 
+    loss = loss_summary(results, ("coverage_pct", "mission_time_s"))
+    results = {k: m for k, m in results.items() if not k.startswith("loss")}  # the thesis' runs
     sizes = [n for n in SIZES if f"rect_n{n}_seed0" in results]
     longest = max(m["mission_time_s"] for n in sizes for m in seed_runs(results, f"rect_n{n}"))
     grid = np.arange(0.0, longest + 10.0, 5.0)  # s, the curves' common time axis
@@ -175,6 +186,7 @@ def ch5_summary(results: dict[str, dict], out_dir: Path) -> dict:
         "min_distance_m": min(m["min_distance_m"] for m in every),
         "safety_distance_m": every[0]["safety_distance_m"],
         "runs": len(results),
+        "loss": loss,
     }
 
 
@@ -284,7 +296,16 @@ def render_ch5(s: dict) -> dict[str, str]:
         f"{', '.join(s['sizes'])}; no pair closer than {s['min_distance_m']:.2f} m "
         f"(2 R_safe = {s['safety_distance_m']:g} m).",
     ]
+    lost = loss_table(
+        s["loss"],
+        {"coverage_pct": ("coverage (%)", 1), "mission_time_s": ("mission time (s)", 0)},
+        "Beyond the thesis: the rectangle N = 6 on a lossy channel (`comm.loss`), 5 bandwidth "
+        "seeds per loss; the leader's planner counts the footprints the followers last reported, "
+        "and the safety filter's guarantee holds only in the runs where it never estimated a "
+        "state (last column).",
+    )
     return {
+        "loss": lost,
         "summary": "\n".join(summary),
         "sizes": "\n".join(sizes),
         "shapes": "\n".join(shapes),

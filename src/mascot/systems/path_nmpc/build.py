@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from mascot.controllers.mpc import require_backend
 from mascot.errors import ConfigError
 from mascot.planners.paths import ArcLengthPath
 from mascot.swarm.leader_follower.result import LeaderFollowerResult
@@ -48,6 +49,7 @@ def check_geometry(sc: SwarmPathScenario) -> tuple[ArcLengthPath, np.ndarray]:
     check_start_separation(
         pos0, 2 * sc.nmpc.r_safe_m, "swarm.initial_spacing_m", "raise it or use fewer agents"
     )
+    require_backend(sc.nmpc.backend)
     return path, pos0
 
 

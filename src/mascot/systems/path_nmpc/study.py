@@ -1,5 +1,6 @@
-"""The ch. 4 studies of `mascot reproduce`: Tables 4.2 and 4.3, the leader-speed study and the
-safety filter (`ch4`); the RTI closed loop against the converged one (`ch4-backends`)."""
+"""The ch. 4 studies of `mascot reproduce`: Tables 4.2 and 4.3, the leader-speed study, the
+safety filter and message loss (`ch4`); the RTI closed loop against the converged one
+(`ch4-backends`)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from mascot.specs.study import Reproduction, Run, over_seeds
+from mascot.specs.study import Reproduction, Run, loss_runs, loss_summary, loss_table, over_seeds
 
 __all__ = ["BACKENDS", "CH4", "ch4_runs", "ch4_summary", "render_ch4"]
 
@@ -28,6 +29,7 @@ THESIS_TABLE_4_3 = {
 }
 THESIS_SPEED_ETA = (0.90, 0.86, 0.82)
 _NO_FILTER = "safety.filter=false"
+LOSS_HEADLINE = ("efficiency_eta", "covered_area_m2")
 
 
 def ch4_runs(*, quick: bool = False) -> list[Run]:
@@ -35,7 +37,8 @@ def ch4_runs(*, quick: bool = False) -> list[Run]:
     safety filter; the leader-speed study (N = 5, sine) over seeds 0..9. --quick: one seed.
 
     The thesis ran one bandwidth draw per case; the trends here are averaged over seeds so
-    they do not hinge on a single random field.
+    they do not hinge on a single random field. Beyond the thesis: the N = 5 sine mission at
+    every channel loss of `LOSSES`, seeds 0..4.
     """
     seeds = range(1 if quick else 5)
     runs = [
@@ -55,7 +58,7 @@ def ch4_runs(*, quick: bool = False) -> list[Run]:
         for v in SPEEDS
         for s in range(1 if quick else 10)
     ]
-    return runs
+    return runs + loss_runs("ch4_sine_n5", seeds)
 
 
 def _ms(values) -> dict:
@@ -84,6 +87,8 @@ def ch4_summary(results: dict[str, dict], out_dir: Path) -> dict:
     """The study's numbers (what the blocks print) and the summary figure."""
     from mascot.plots.coverage import plot_ch4_summary
 
+    loss = loss_summary(results, LOSS_HEADLINE)
+    results = {k: m for k, m in results.items() if not k.startswith("loss")}  # the thesis' runs
     series = partial(over_seeds, results)  # series(label prefix, metrics key)
 
     area, norm, eta, eta_off = {}, {}, {}, {}
@@ -133,6 +138,7 @@ def ch4_summary(results: dict[str, dict], out_dir: Path) -> dict:
                 max(m["altitude_rmse_after_transient_m"]["per_agent"]) for m in with_filter
             ),
         },
+        "loss": loss,
     }
     fig = plot_ch4_summary(
         sizes=SIZES,
@@ -228,7 +234,16 @@ def render_ch4(s: dict) -> dict[str, str]:
         f"completed; worst agent's altitude RMSE after the 60 s transient "
         f"{inv['altitude_rmse_after_transient_worst_m']:.3f} m.",
     ]
+    lost = loss_table(
+        s["loss"],
+        {"efficiency_eta": ("eta", 2), "covered_area_m2": ("covered area (m²)", 0)},
+        "Beyond the thesis: the N = 5 sine mission on a lossy channel (`comm.loss`: each copy "
+        "of a message lost independently), 5 bandwidth seeds per loss; the agents decide with "
+        "the newest message they have (`docs/architecture.md`). The safety filter assumes exact "
+        "states: the last column counts the runs in which it never had to estimate one.",
+    )
     return {
+        "loss": lost,
         "table_4_2": "\n".join(t42),
         "table_4_3": "\n".join(t43),
         "speed": "\n".join(sp),
