@@ -76,3 +76,27 @@ def test_every_study_is_published():
 
     published = {study for _, study, _, _ in (p.values for p in _blocks())}
     assert published == set(STUDIES)
+
+
+def test_the_readme_agent_example_runs_and_its_agents_pass_the_conformance_check():
+    """The README's example is code a user copies: it runs, its agents meet, and they pass
+    `check_agent` (replay, degraded inboxes, schedule, bounds)."""
+    import re
+
+    import numpy as np
+
+    from mascot.seeds import child_seeds
+    from mascot.testing import check_agent
+
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    code = re.search(r"## Agents that talk.*?```python\n(.*?)```", text, re.S).group(1)
+    scope: dict = {}
+    exec(code, scope)  # noqa: S102
+    run = scope["run"]
+    spread = np.ptp(run.states[:, :, :2], axis=1).max(axis=1)
+    assert spread[-1] < 0.01 * spread[0]  # they meet
+    agents = [scope["Rendezvous"](i) for i in range(3)]
+    plant = scope["ModelPlant"](scope["SingleIntegrator"](0.1), scope["x0"])
+    executor = scope["LockstepExecutor"](agents, plant, lambda k, t, p: list(p.positions), ts=0.1)
+    trace = executor.run(20, record_calls=[1])
+    check_agent(lambda: scope["Rendezvous"](1), trace.calls[1], seed=child_seeds(0, 3)[1])

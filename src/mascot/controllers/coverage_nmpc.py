@@ -53,6 +53,7 @@ import numpy as np
 
 from mascot.controllers.mpc import Mpc, MpcBackend
 from mascot.controllers.ocp import OcpSolution, StageOcp
+from mascot.controllers.qp import QpName
 from mascot.models.dynamics import SingleIntegrator
 
 __all__ = [
@@ -225,6 +226,7 @@ class CoverageNmpc:
         smooth_eps: float,
         collision_penalty: float,
         backend: MpcBackend = "rti",
+        qp: QpName = "piqp",
     ) -> None:
         self.index = index
         self.n_agents = n_agents
@@ -254,7 +256,7 @@ class CoverageNmpc:
         rate[:3] = limits.du_max if np.isfinite(limits.du_max) else np.inf
         # Braking after failed solves: towards hover at the rate bound (4.7), at once without.
         # The agent rolls its broadcast plan out itself (from the input it applied).
-        self.mpc = Mpc(self.ocp, backend, qp="piqp", hold=np.zeros(n_u), rate=rate, states=False)
+        self.mpc = Mpc(self.ocp, backend, qp=qp, hold=np.zeros(n_u), rate=rate, states=False)
         self._x0 = np.zeros(6)
         self.reset()
 

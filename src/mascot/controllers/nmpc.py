@@ -35,6 +35,7 @@ __all__ = [
     "Backend",
     "ExactSolver",
     "NlpProblem",
+    "HESSIAN_REGULARISATION",
     "NmpcSolver",
     "RtiSolver",
     "SolveResult",
@@ -46,7 +47,7 @@ Backend = Literal["rti", "exact"]
 # Gauss-Newton Hessians of recovery-state costs can be singular along input directions that
 # carry no weight (J_i,S has no J_u term); a tiny Levenberg term makes the QP strictly convex
 # without changing the solution measurably (1e-8 against weights of order 1).
-_HESSIAN_REGULARISATION = 1e-8
+HESSIAN_REGULARISATION = 1e-8
 
 
 @dataclass(frozen=True, eq=False)
@@ -100,7 +101,7 @@ def _rti_function(problem: NlpProblem) -> ca.Function:
     w, p, r = problem.w, problem.p, problem.residuals
     jac_r = ca.jacobian(r, w)
     jac_g = ca.jacobian(problem.g, w)
-    hess = ca.mtimes(jac_r.T, jac_r) + _HESSIAN_REGULARISATION * ca.SX.eye(problem.n_w)
+    hess = ca.mtimes(jac_r.T, jac_r) + HESSIAN_REGULARISATION * ca.SX.eye(problem.n_w)
     grad = ca.mtimes(jac_r.T, r - ca.mtimes(jac_r, w)) + problem.linear_cost
     offset = problem.g - ca.mtimes(jac_g, w)
     outputs = [

@@ -138,7 +138,6 @@ def message(type_id: int):
     return register
 
 
-
 def decode(data: bytes) -> Message:
     """The message `encode()` wrote (any registered type); ValueError if malformed."""
     view = memoryview(data)

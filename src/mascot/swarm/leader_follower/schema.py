@@ -69,6 +69,9 @@ class WeightsConfig(_Strict):
 
 class NmpcConfig(_Strict):
     backend: Literal["rti", "exact", "acados"] = "rti"
+    # The rti backend's QP solver. piqp by default: the published ch. 4/5 numbers were made
+    # with it (DAQP is the ch. 6 default; see docs/thesis-notes.md on the two).
+    qp_solver: Literal["piqp", "daqp"] = "piqp"
     np: Annotated[int, Field(ge=1, le=50)] = 5
     nc: Annotated[int, Field(ge=1, le=50)] = 2
     r_overlap: Annotated[float, Field(gt=0, lt=1)] = 0.4

@@ -65,6 +65,7 @@ def leader_follower_agents(
             smooth_eps=nm.smooth_eps_m,
             collision_penalty=nm.collision_penalty,
             backend=nm.backend,
+            qp=nm.qp_solver,
         )
         for i in range(n)
     ]
