@@ -107,3 +107,26 @@ def test_a_moving_reference_is_trailed_by_the_predicted_lag(frac, kp, kd):
     x, vel = sol.y[:, -1]
     assert vel == pytest.approx(v, rel=1e-4)
     assert v * t_end - x == pytest.approx(lag, rel=1e-3)
+
+
+finite = st.floats(-1e3, 1e3, allow_nan=False)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(finite, min_size=3, max_size=3),
+    st.lists(st.floats(-2.0, 2.0), min_size=3, max_size=3),
+    st.lists(finite, min_size=3, max_size=3),
+    st.floats(0.1, 10.0),
+    st.floats(0.1, 10.0),
+    st.floats(0.2, 3.0),
+)
+def test_the_one_agent_form_gives_the_bits_of_the_array_form(c, v, c_ref, kp, kd, m):
+    """The grid agents call the compiled one-agent form; the vectorised baseline and every
+    analysis the array form: the same law must give the same bits (one closed loop)."""
+    from mascot.controllers.bounded_velocity import bounded_velocity_control_3
+
+    c, v, c_ref = (np.array(a, dtype=float) for a in (c, v, c_ref))
+    ours = bounded_velocity_control_3(c, v, c_ref, kp, kd, m)
+    array_form = bounded_velocity_control(c, v, c_ref, kp=kp, kd=kd, m=m)
+    assert ours.tobytes() == array_form.tobytes()

@@ -25,12 +25,18 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["bounded_velocity_control", "lyapunov", "pursuit_lag", "to_xi"]
+__all__ = [
+    "bounded_velocity_control",
+    "bounded_velocity_control_3",
+    "bounded_velocity_law",
+    "lyapunov",
+    "pursuit_lag",
+    "to_xi",
+]
 
 _INSIDE = 1.0 - 1e-12
 
 
-@numba.vectorize(["float64(float64, float64, float64, float64, float64, float64)"], cache=True)
 def _law(c: float, v: float, c_ref: float, kp: float, kd: float, m: float) -> float:
     a = math.pi / (2.0 * m)
     v = min(max(v, -_INSIDE * m), _INSIDE * m)
@@ -41,7 +47,21 @@ def _law(c: float, v: float, c_ref: float, kp: float, kd: float, m: float) -> fl
     return -kd * gain * sin * cos - gain * kp * cos * cos * v_over_tan * (c - c_ref)
 
 
-_LAW = _law.ufunc  # every signature is compiled above: the plain NumPy ufunc
+# One law, compiled twice: as a ufunc for arrays of any shape, and for one agent's three axes
+# (numba's dispatch of one call on three 3-vectors costs a third of the ufunc's).
+_LAW = numba.vectorize(
+    ["float64(float64, float64, float64, float64, float64, float64)"], cache=True
+)(_law).ufunc  # every signature is compiled: the plain NumPy ufunc
+# (7.27) on one axis (c, v, c_ref, kp, kd, m), compiled: for compiled agent internals.
+bounded_velocity_law = numba.njit(cache=True)(_law)
+
+
+@numba.njit(cache=True)
+def _law_one_agent(position, velocity, reference, kp, kd, m):  # pragma: no cover (compiled)
+    u = np.empty(3)
+    for i in range(3):
+        u[i] = bounded_velocity_law(position[i], velocity[i], reference[i], kp, kd, m)
+    return u
 
 
 def bounded_velocity_control(
@@ -58,6 +78,19 @@ def bounded_velocity_control(
     position, reference m; velocity m/s (|v| < m); kp 1/s^2 > 0; kd 1/s > 0; m m/s > 0.
     """
     return _LAW(position, velocity, reference, kp, kd, m)
+
+
+def bounded_velocity_control_3(
+    position: np.ndarray,
+    velocity: np.ndarray,
+    reference: np.ndarray,
+    kp: float,
+    kd: float,
+    m: float,
+) -> np.ndarray:
+    """`bounded_velocity_control` of one agent: position, velocity, reference (3,) float64
+    arrays, the same bits (the same compiled law)."""
+    return _law_one_agent(position, velocity, reference, kp, kd, m)
 
 
 def to_xi(position: np.ndarray, velocity: np.ndarray, *, m: float) -> tuple[np.ndarray, np.ndarray]:

@@ -35,4 +35,4 @@ class BandwidthSensors:
     def __call__(self, k: int, t: float, plant: Plant) -> list[Measurement]:
         p, v = plant.positions, plant.velocities
         b = self.field(p[:, 0], p[:, 1])
-        return [Measurement(p[i], v[i], float(b[i])) for i in range(len(p))]
+        return list(map(Measurement, p, v, b.tolist()))

@@ -35,8 +35,9 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 
-from mascot.controllers.bounded_velocity import bounded_velocity_control
+from mascot.controllers.bounded_velocity import bounded_velocity_control_3, bounded_velocity_law
 from mascot.planners.grid_formation import GridLayout, reference_from
 from mascot.planners.paths import ArcLengthPath
 from mascot.planners.rendezvous import RendezvousLines
@@ -50,6 +51,7 @@ __all__ = ["GridAgent", "Rendezvous"]
 
 _DECIDE: frozenset = frozenset()
 _UNBOUNDED = (np.full(3, -np.inf), np.full(3, np.inf))  # (7.27) bounds the velocity, not u
+_NOWHERE = np.zeros(3)  # the neighbour an agent on an axis does not have (never read)
 
 
 class Rendezvous(NamedTuple):
@@ -93,9 +95,10 @@ class GridAgent:
         self.index = index
         self.layout = layout
         self.ts = ts
-        self.gains = dict(kp=kp, kd=kd, m=m)
+        self.gains = (kp, kd, m)
         self.gamma = gamma
         self.corner_rule = corner_rule
+        self._thesis_rule = corner_rule == "thesis"
         self.tan_half = tan_half
         self.altitude = altitude
         self.z0 = z0
@@ -160,7 +163,8 @@ class GridAgent:
 
     def step(self, ctx: StepContext, measurement: Measurement, inbox: list[Message]) -> StepOutput:
         k, me = ctx.k, self.index
-        self._read(inbox)
+        if inbox:
+            self._read(inbox)
         if ctx.round == 0:  # tell the others where I am
             own = StateMsg(me, k, measurement.position, measurement.velocity)
             self._states[me] = own
@@ -180,10 +184,12 @@ class GridAgent:
         if step is None:
             xy = rv.lines.point((k + 1) * self.ts, me)
             ref = np.array([xy[0], xy[1], self.z0])
+            u = bounded_velocity_control_3(
+                measurement.position, measurement.velocity, ref, *self.gains
+            )
         else:
-            ref = self._mission_reference(k, measurement)
+            u, ref = self._mission_command(k, measurement)
             self.mission_step += 1
-        u = bounded_velocity_control(measurement.position, measurement.velocity, ref, **self.gains)
         info = {"reference": ref, "mission": step is not None}
         if me == 0:
             info["carrot"] = self.start_point if step is None else self.carrots[step]
@@ -201,23 +207,41 @@ class GridAgent:
             return s.position
         return s.position + (k - s.stamp) * self.ts * s.velocity
 
-    def _mission_reference(self, k: int, m: Measurement) -> np.ndarray:
-        """(x^r, y^r) of (7.3)-(7.26) from the neighbours as this agent knows them, and the
-        altitude (4.19) of the bandwidth it measures."""
-        th = self.tan_half
+    def _mission_command(self, k: int, m: Measurement) -> tuple[np.ndarray, np.ndarray]:
+        """(u, reference): the command (7.27) towards (x^r, y^r) of (7.3)-(7.26) from the
+        neighbours as this agent knows them, at the altitude (4.19) of the bandwidth it
+        measures."""
         z_ref = self.altitude(m.bandwidth)
         if self.index == 0:
-            return np.array([self._leader_ref[0], self._leader_ref[1], z_ref])
-        hx = hy = dh = vx = vy = dv = 0.0
-        if self.h >= 0:
-            hx, hy, hz = self._known(self.h, k)
-            dh = th * hz
-        if self.v >= 0:
-            vx, vy, vz = self._known(self.v, k)
-            dv = th * vz
-        lead = self._leader_ref if self._leader_ref is not None else self._known(0, k)
-        x, y = reference_from(
-            self._sx, self._sy, th * m.position[2], hx, hy, dh, vx, vy, dv,
-            float(lead[0]), float(lead[1]), self.gamma, self.corner_rule == "thesis",
+            ref = np.array([self._leader_ref[0], self._leader_ref[1], z_ref])
+            return bounded_velocity_control_3(m.position, m.velocity, ref, *self.gains), ref
+        has_h, has_v = self.h >= 0, self.v >= 0
+        out = np.empty(6)  # fresh each step: the trace keeps the reference
+        _follower_command(
+            m.position, m.velocity, z_ref, self._sx, self._sy, self.tan_half,
+            self._known(self.h, k) if has_h else _NOWHERE, has_h,
+            self._known(self.v, k) if has_v else _NOWHERE, has_v,
+            self._known(0, k) if self._leader_ref is None else self._leader_ref,
+            self.gamma, self._thesis_rule, *self.gains, out,
         )  # fmt: skip
-        return np.array([x, y, z_ref])
+        return out[:3], out[3:]
+
+
+@njit(cache=True)
+def _follower_command(pos, vel, z_ref, sx, sy, th, h, has_h, v, has_v, lead, gamma, thesis, kp, kd, m, out):  # fmt: skip  # noqa: E501  # pragma: no cover (compiled)
+    """A follower's decision, compiled (every follower takes it at every control step): its
+    reference from the neighbours' positions h, v (3,) m towards the vertical / horizontal axis
+    (`planners.grid_formation.reference_from`; half sides tan(phi/2) z, (7.2)) and the leader's
+    reference `lead`, at altitude z_ref, and the command (7.27) towards it: out[:3] = u,
+    out[3:] = the reference (written in place: returning arrays costs numba more than this)."""
+    hx = hy = dh = vx = vy = dv = 0.0
+    if has_h:
+        hx, hy, dh = h[0], h[1], th * h[2]
+    if has_v:
+        vx, vy, dv = v[0], v[1], th * v[2]
+    x, y = reference_from(
+        sx, sy, th * pos[2], hx, hy, dh, vx, vy, dv, lead[0], lead[1], gamma, thesis
+    )
+    out[3], out[4], out[5] = x, y, z_ref
+    for i in range(3):
+        out[i] = bounded_velocity_law(pos[i], vel[i], out[3 + i], kp, kd, m)
