@@ -57,7 +57,9 @@ bounded_velocity_law = numba.njit(cache=True)(_law)
 
 
 @numba.njit(cache=True)
-def _law_one_agent(position, velocity, reference, kp, kd, m):  # pragma: no cover (compiled)
+def bounded_velocity_control_3(position, velocity, reference, kp, kd, m):  # pragma: no cover
+    """`bounded_velocity_control` of one agent, compiled: position, velocity, reference (3,)
+    float64 arrays, kp, kd, m floats; the same bits (the same law)."""
     u = np.empty(3)
     for i in range(3):
         u[i] = bounded_velocity_law(position[i], velocity[i], reference[i], kp, kd, m)
@@ -78,19 +80,6 @@ def bounded_velocity_control(
     position, reference m; velocity m/s (|v| < m); kp 1/s^2 > 0; kd 1/s > 0; m m/s > 0.
     """
     return _LAW(position, velocity, reference, kp, kd, m)
-
-
-def bounded_velocity_control_3(
-    position: np.ndarray,
-    velocity: np.ndarray,
-    reference: np.ndarray,
-    kp: float,
-    kd: float,
-    m: float,
-) -> np.ndarray:
-    """`bounded_velocity_control` of one agent: position, velocity, reference (3,) float64
-    arrays, the same bits (the same compiled law)."""
-    return _law_one_agent(position, velocity, reference, kp, kd, m)
 
 
 def to_xi(position: np.ndarray, velocity: np.ndarray, *, m: float) -> tuple[np.ndarray, np.ndarray]:
