@@ -40,6 +40,17 @@ def test_the_swath_is_wider_where_the_bandwidth_is_high(study):
         assert w["high_bandwidth"] > w["low_bandwidth"] + 1.0
 
 
+def test_the_bandwidth_profile_missions_cover_the_square(study):
+    """Sec. 5.6.3, Figs. 5.6.4-5.6.5: under the diagonal and the horizontal step the swarm
+    covers the square too (>= 97 %, within the mission's time limit). With one undamped RTI
+    per sample (`nmpc.levenberg_marquardt = 0`) the horizontal mission stalled in a recovery
+    for 600 s and ran out of time at 84 % (docs/thesis-notes.md)."""
+    summary, _ = study
+    for name in ("diagonal", "horizontal"):
+        r = summary["profiles"][name]
+        assert r["mission_complete"] and r["coverage_pct"] >= 97.0
+
+
 def test_the_altitude_moves_toward_its_reference(study):
     """Fig. 5.6.3: the altitude follows the reference's gradient within |u_z| <= 0.1 m/s: away
     from it by more than 0.5 m, an agent climbs or descends toward it most of the time."""

@@ -163,3 +163,25 @@ def test_rti_iterated_converges_to_the_exact_nlp_solution():
     p = np.concatenate([[14.0, 9.0, 6.0], np.zeros(3), stage.ravel()])  # x0 = (s0, u_prev)
     w = check_backends_agree(problem, RtiSolver, ExactSolver, np.zeros(problem.n_w), p)
     assert np.all(np.abs(w[:2]) <= 1.0 + 1e-6)
+
+
+@pytest.mark.parametrize("levenberg_marquardt", [0.01, 0.1])
+def test_the_damped_rti_converges_to_the_same_optimum(levenberg_marquardt):
+    """The proximal term lambda/2 ||w - w0||^2 (`nmpc.levenberg_marquardt`) only damps the
+    step: iterated, the damped RTI still reaches IPOPT's optimum of the undamped NLP; and one
+    damped step moves less from the warm start than the full one."""
+    import functools
+
+    from mascot.controllers.nmpc import ExactSolver, RtiSolver
+    from mascot.testing import check_backends_agree
+
+    ctrl = follower()
+    others = static_others([[10.0, 10.0, 6.0], [16.0, 16.0, 7.0], [4.0, 16.0, 5.0]])
+    problem = condense(ctrl.ocp).problem
+    p = np.concatenate([[14.0, 9.0, 6.0], np.zeros(3), follower_params(ctrl, others).ravel()])
+    damped = functools.partial(RtiSolver, levenberg_marquardt=levenberg_marquardt)
+    w0 = np.zeros(problem.n_w)
+    check_backends_agree(problem, damped, ExactSolver, w0, p, iterations=200)
+    full_step = RtiSolver(problem).solve(w0, p).w
+    damped_step = damped(problem).solve(w0, p).w
+    assert np.linalg.norm(damped_step - w0) < np.linalg.norm(full_step - w0)

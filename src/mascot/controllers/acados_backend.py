@@ -361,6 +361,8 @@ def _acados_ocp(ocp: StageOcp, name: str, options: dict[str, Any], directory: Pa
     opts.integrator_type = "DISCRETE"
     opts.nlp_solver_type = "SQP_RTI"
     opts.hessian_approx = "GAUSS_NEWTON"
+    if options["levenberg_marquardt"]:
+        opts.levenberg_marquardt = options["levenberg_marquardt"]
     opts.qp_solver = options["qp_solver"]
     opts.hpipm_mode = options["hpipm_mode"]
     opts.qp_solver_iter_max = int(options["qp_iter_max"])
@@ -450,8 +452,11 @@ class AcadosOcpBackend:
     and h_cap (clip of h and of one-sided g rows; 10 h_cap stands in for an infinite bound)
     default by the problem's form (module docstring): for the plain form the fastest measured
     on ch. 6 (partial condensing to 5 stages, HPIPM's own tolerances, 1e4), for the extended one
-    full condensing, 1e-12 and 1e2. After construction `compiled` says whether this
-    construction had to compile, `directory` where the solver is.
+    full condensing, 1e-12 and 1e2. levenberg_marquardt: acados' own damping of the SQP step
+    (lambda I on the Hessian of inputs and states; `nmpc.levenberg_marquardt`): the same idea
+    as rti's proximal term on the condensed variables, not the same QP, so with lambda > 0 the
+    two backends agree to the damping's effect, not to round-off. After construction
+    `compiled` says whether this construction had to compile, `directory` where the solver is.
 
     `OcpSolution.states` is acados' iterate after the step (for nonlinear dynamics it can differ
     from simulating `inputs` by the multiple-shooting gaps still open), without the copy of the
@@ -471,6 +476,7 @@ class AcadosOcpBackend:
         qp_iter_max: int = 50,
         qp_tol: float | None = None,
         h_cap: float | None = None,
+        levenberg_marquardt: float = 0.0,
     ) -> None:
         _acados()  # the clear ImportError first
         if wrapper not in ("auto", "cython", "ctypes"):
@@ -495,6 +501,7 @@ class AcadosOcpBackend:
             qp_iter_max=qp_iter_max,
             qp_tol=qp_tol,
             h_cap=float(h_cap),
+            levenberg_marquardt=float(levenberg_marquardt),
         )
         key = _problem_key(ocp, options)
         name = f"mascot_{key[:16]}"

@@ -227,6 +227,7 @@ class CoverageNmpc:
         collision_penalty: float,
         backend: MpcBackend = "rti",
         qp: QpName = "piqp",
+        levenberg_marquardt: float = 0.0,
     ) -> None:
         self.index = index
         self.n_agents = n_agents
@@ -256,7 +257,15 @@ class CoverageNmpc:
         rate[:3] = limits.du_max if np.isfinite(limits.du_max) else np.inf
         # Braking after failed solves: towards hover at the rate bound (4.7), at once without.
         # The agent rolls its broadcast plan out itself (from the input it applied).
-        self.mpc = Mpc(self.ocp, backend, qp=qp, hold=np.zeros(n_u), rate=rate, states=False)
+        self.mpc = Mpc(
+            self.ocp,
+            backend,
+            qp=qp,
+            hold=np.zeros(n_u),
+            rate=rate,
+            states=False,
+            levenberg_marquardt=levenberg_marquardt,
+        )
         self._x0 = np.zeros(6)
         self.reset()
 

@@ -55,15 +55,21 @@ def require_backend(backend: MpcBackend, key: str = "nmpc.backend") -> None:
 
 
 def make_backend(
-    ocp: StageOcp, backend: MpcBackend, *, qp: QpName = "daqp", states: bool = True
+    ocp: StageOcp,
+    backend: MpcBackend,
+    *,
+    qp: QpName = "daqp",
+    states: bool = True,
+    levenberg_marquardt: float = 0.0,
 ) -> OcpBackend:
     """The solver of `ocp` on `backend` ("acados" needs the extra mascot[acados]); `states`:
-    whether the solutions carry their predicted states."""
+    whether the solutions carry their predicted states; `levenberg_marquardt`: the proximal
+    damping of the real-time iteration (rti and acados; exact converges without it)."""
     if backend == "acados":
         from mascot.controllers.acados_backend import AcadosOcpBackend
 
-        return AcadosOcpBackend(ocp)
-    return OcpSolver(ocp, backend, qp=qp, states=states)
+        return AcadosOcpBackend(ocp, levenberg_marquardt=levenberg_marquardt)
+    return OcpSolver(ocp, backend, qp=qp, states=states, levenberg_marquardt=levenberg_marquardt)
 
 
 class Mpc:
@@ -83,9 +89,12 @@ class Mpc:
         hold: np.ndarray | None = None,
         rate: np.ndarray | None = None,
         states: bool = True,
+        levenberg_marquardt: float = 0.0,
     ) -> None:
         self.ocp = ocp
-        self.backend = make_backend(ocp, backend, qp=qp, states=states)
+        self.backend = make_backend(
+            ocp, backend, qp=qp, states=states, levenberg_marquardt=levenberg_marquardt
+        )
         self.hold = np.zeros(ocp.n_u) if hold is None else np.asarray(hold, dtype=float)
         self.rate = None if rate is None else np.asarray(rate, dtype=float)
         self._simulate = ca.Function("F", [ocp.x, ocp.u], [ocp.x_next]).mapaccum(ocp.horizon)

@@ -121,6 +121,12 @@ def _rti_function(problem: NlpProblem) -> ca.Function:
 class RtiSolver:
     """Gauss-Newton SQP real-time iteration: one dense QP per call (`qp`: piqp or daqp).
 
+    `levenberg_marquardt` (lambda >= 0) adds lambda/2 ||w - w0||^2 to the QP: a proximal term
+    that damps the step from the warm start and vanishes where the iteration has converged
+    (so the closed loop's fixed points are the NMPC's). One iteration per sample on a
+    non-convex problem whose inputs carry little weight (ch. 5's followers in recovery, with
+    no rate bound) can otherwise jump between the box corners every sample and stall.
+
     At the warm start w0 the QP is
         min 1/2 w'(J'J) w + (J'(r0 - J w0) + q)' w   s.t.  lbg - g0 + G w0 <= G w <= ubg - ...
     i.e. the Gauss-Newton model of the cost and the linearised constraints, written in w itself
@@ -128,7 +134,16 @@ class RtiSolver:
     for which dense QP solvers are faster than sparse ones.
     """
 
-    def __init__(self, problem: NlpProblem, *, qp: qp_solvers.QpName = "piqp") -> None:
+    def __init__(
+        self,
+        problem: NlpProblem,
+        *,
+        qp: qp_solvers.QpName = "piqp",
+        levenberg_marquardt: float = 0.0,
+    ) -> None:
+        if levenberg_marquardt < 0:
+            raise ValueError(f"levenberg_marquardt must be >= 0, got {levenberg_marquardt}")
+        self._lm = float(levenberg_marquardt)
         self._qp_data = _rti_function(problem)
         # Evaluate into preallocated arrays (CasADi's buffer interface): converting seven DM
         # outputs to NumPy cost more than the QP solve itself. Dense outputs are column-major.
@@ -150,6 +165,9 @@ class RtiSolver:
         self._p[:] = p
         self._evaluate()
         hess, grad, jac, lo, hi, lbw, ubw = self._out
+        if self._lm:  # in place: the buffers are rewritten by the next evaluation
+            hess.ravel(order="F")[:: len(hess) + 1] += self._lm
+            grad[:, 0] -= self._lm * self._w0
         x, status = self._qp.solve(
             hess, grad.ravel(), jac, lo.ravel(), hi.ravel(), lbw.ravel(), ubw.ravel()
         )
@@ -196,12 +214,16 @@ class ExactSolver:
 
 
 def make_solver(
-    problem: NlpProblem, backend: Backend = "rti", *, qp: qp_solvers.QpName = "piqp"
+    problem: NlpProblem,
+    backend: Backend = "rti",
+    *,
+    qp: qp_solvers.QpName = "piqp",
+    levenberg_marquardt: float = 0.0,
 ) -> NmpcSolver:
     """Build the solver of `backend` for `problem` (the scenario key ``nmpc.backend``); `qp`
-    is the RTI's QP solver."""
+    and `levenberg_marquardt` are the RTI's (IPOPT converges: it needs no damping)."""
     if backend == "rti":
-        return RtiSolver(problem, qp=qp)
+        return RtiSolver(problem, qp=qp, levenberg_marquardt=levenberg_marquardt)
     if backend == "exact":
         return ExactSolver(problem)
     raise ValueError(f"unknown NMPC backend {backend!r}; allowed: 'rti', 'exact'")

@@ -297,15 +297,22 @@ class OcpSolver:
     """A `StageOcp` solved by one backend ("rti" or "exact", through `condense`), warm-started
     each call by the previous solution shifted one stage (the last input held). `states`:
     also evaluate the predicted states of each solution (an agent that rolls its plan out
-    itself saves the evaluation)."""
+    itself saves the evaluation); `levenberg_marquardt`: the rti backend's proximal damping
+    (`nmpc.RtiSolver`)."""
 
     def __init__(
-        self, ocp: StageOcp, backend: Backend = "rti", *, qp: QpName = "daqp", states: bool = True
+        self,
+        ocp: StageOcp,
+        backend: Backend = "rti",
+        *,
+        qp: QpName = "daqp",
+        states: bool = True,
+        levenberg_marquardt: float = 0.0,
     ) -> None:
         self.ocp = ocp
         self.states = states
         problem, trajectory, self._index = condense(ocp)
-        self._solver = make_solver(problem, backend, qp=qp)
+        self._solver = make_solver(problem, backend, qp=qp, levenberg_marquardt=levenberg_marquardt)
         self._n_in = problem.n_w - ocp.n_h
         # A stage's inputs after the shift are the next stage's (the last stage's stay).
         self._shift = self._index[np.minimum(np.arange(ocp.horizon) + 1, ocp.horizon - 1)]

@@ -72,6 +72,9 @@ class NmpcConfig(_Strict):
     # The rti backend's QP solver. piqp by default: the published ch. 4/5 numbers were made
     # with it (DAQP is the ch. 6 default; see docs/thesis-notes.md on the two).
     qp_solver: Literal["piqp", "daqp"] = "piqp"
+    # The real-time iteration's proximal damping lambda (controllers.nmpc.RtiSolver): 0 in
+    # ch. 4, whose rate bound (4.7) damps it; ch. 5 (no rate bound) sets it in its files.
+    levenberg_marquardt: Annotated[float, Field(ge=0, le=100)] = 0.0
     np: Annotated[int, Field(ge=1, le=50)] = 5
     nc: Annotated[int, Field(ge=1, le=50)] = 2
     r_overlap: Annotated[float, Field(gt=0, lt=1)] = 0.4

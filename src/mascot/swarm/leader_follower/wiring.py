@@ -66,6 +66,7 @@ def leader_follower_agents(
             collision_penalty=nm.collision_penalty,
             backend=nm.backend,
             qp=nm.qp_solver,
+            levenberg_marquardt=nm.levenberg_marquardt,
         )
         for i in range(n)
     ]
