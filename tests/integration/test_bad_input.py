@@ -9,6 +9,7 @@ through `mascot validate` as well as `mascot run` (or `compare`): both must refu
 from __future__ import annotations
 
 import os
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -65,6 +66,7 @@ class Case:
 
 
 SCEN = ("run", "validate")
+FROM_FILE = ('profiles.source="file"',)
 CH4, CH7, CH8 = "ch4_sine_n5", "ch7_grid_n9", "ch8_example1_day"
 CH6 = "ch6_expA_n5"
 CH5 = "ch5_rect_n3"
@@ -76,8 +78,19 @@ CASES = {
     "unknown-name": Case(SCEN, "ch4_nope", words=("ch4_nope", "mascot list")),
     "directory": Case(SCEN, "dir", words=("is a directory",)),
     "binary-file": Case(SCEN, ("blob.toml", b"\xff\xfe\x00\x81binary"), words=("not UTF-8",)),
+    "fifo": Case(SCEN, "fifo", words=("pipe.toml", "FIFO")),  # validate blocked for ever
+    "symlink-loop": Case(SCEN, "loop", words=("loop.toml", "link loop")),
+    "broken-link": Case(SCEN, "gone", words=("gone.toml", "does not exist")),
+    "device": Case(SCEN, "/dev/zero", words=("/dev/zero", "device")),
+    "too-large": Case(SCEN, "large", words=("huge.toml", "MiB")),
+    "shipped-path-elsewhere": Case(
+        SCEN, "experiments/ch4_sine_n5.toml", words=("not found", "`ch4_sine_n5`")
+    ),  # fmt: skip
     "invalid-toml": Case(SCEN, ("broken.toml", BROKEN_TOML), words=("broken.toml", "invalid TOML")),
     "empty-file": Case(SCEN, ("empty.toml", ""), words=("kind", "missing")),
+    "set-newline": Case(SCEN, CH4, ("swarm.n_agents=3\nnmpc.np=0",), words=("line break",)),
+    "set-second-equals": Case(SCEN, CH4, ("swarm.n_agents=3=4",), words=("second '='",)),
+    "set-bad-key": Case(SCEN, CH4, ("swarm n_agents=3",), words=("dotted key",)),
     "no-kind": Case(
         SCEN, ("nokind.toml", 'name = "x"\n[swarm]\nn_agents = 3\n'), words=("kind", "missing")
     ),  # fmt: skip
@@ -344,6 +357,27 @@ CASES = {
         "ch8_example1_day",
         ('profiles.source="file"', 'profiles.file="nope.csv"'),
         words=("profiles.file", "not found"),
+    ),
+    "mg-file-fifo": Case(
+        SCEN,
+        "ch8-here",
+        (*FROM_FILE, 'profiles.file="pipe.csv"'),
+        words=("profiles.file", "pipe.csv", "FIFO"),
+    ),
+    "mg-file-directory": Case(
+        SCEN, "ch8-here", (*FROM_FILE, 'profiles.file="sub"'), words=("profiles.file", "directory")
+    ),
+    "mg-file-binary": Case(
+        SCEN,
+        "ch8-here",
+        (*FROM_FILE, 'profiles.file="blob.csv"'),
+        words=("profiles.file", "not UTF-8"),
+    ),
+    "mg-file-loop": Case(
+        SCEN,
+        "ch8-here",
+        (*FROM_FILE, 'profiles.file="loop.toml"'),
+        words=("profiles.file", "link loop"),
     ),
     "mg-dt-above-duration-2": Case(
         SCEN,
@@ -630,6 +664,26 @@ def _prepare(tmp_path: Path, target) -> str | None:
     if target == "dir":
         (tmp_path / "folder.toml").mkdir()
         return "folder.toml"
+    special = {"fifo": "pipe.toml", "loop": "loop.toml", "gone": "gone.toml"}
+    if target in special or target == "ch8-here":
+        # Files that are not regular files, and data files a scenario here points at.
+        os.mkfifo(tmp_path / "pipe.toml")
+        os.mkfifo(tmp_path / "pipe.csv")
+        (tmp_path / "loop.toml").symlink_to("loop.toml")
+        (tmp_path / "gone.toml").symlink_to("nowhere.toml")
+        (tmp_path / "blob.csv").write_bytes(b"time_s,demand_a\n\xff\xfe0,1\n")
+        (tmp_path / "sub").mkdir()
+    if target in special:
+        return special[target]
+    if target == "ch8-here":
+        shutil.copy(EXPERIMENTS_DIR / f"{CH8}.toml", tmp_path / "day.toml")
+        return "day.toml"
+    if target == "large":  # a valid file, larger than any scenario (a road of 400,000 points)
+        points = ", ".join(f"[{i}.0, 25.0]" for i in range(400_000))
+        (tmp_path / "huge.toml").write_text(
+            f'kind = "swarm"\n[path]\nkind = "road"\nwaypoints_m = [{points}]\n'
+        )
+        return "huge.toml"
     if isinstance(target, tuple):
         name, content = target
         path = tmp_path / name

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import io
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -11,8 +12,13 @@ import numpy as np
 
 from mascot.environment.profiles import DayProfiles, _positive
 from mascot.errors import ConfigError
+from mascot.scenarios.files import read_text_file
 
-__all__ = ["load_profile_csv", "save_profile_csv"]
+__all__ = ["MAX_CSV_BYTES", "load_profile_csv", "save_profile_csv"]
+
+# The largest profile CSV read: a day at 1 s is about 4 MB; 64 MiB (some 1.5 M rows, 18 days at
+# 1 s) keeps the parsed rows within a few GB.
+MAX_CSV_BYTES = 64 * 2**20
 
 
 def save_profile_csv(profiles: DayProfiles, path: str | os.PathLike[str]) -> Path:
@@ -76,10 +82,8 @@ def load_profile_csv(
         negative values, or RES values above their rating.
     """
     p = Path(path)
-    if not p.is_file():
-        raise ConfigError(f"path: profile CSV {str(p)!r} not found")
-    with p.open(newline="", encoding="utf-8") as fh:
-        rows = [r for r in csv.reader(fh) if r and any(c.strip() for c in r)]
+    text = read_text_file(p, "path: profile CSV", max_bytes=MAX_CSV_BYTES)
+    rows = [r for r in csv.reader(io.StringIO(text, newline="")) if r and any(c.strip() for c in r)]
     if not rows:
         raise ConfigError(f"path: {str(p)!r} is empty; expected header time_s,demand_a,...")
     header = [c.strip() for c in rows[0]]

@@ -17,6 +17,7 @@ import tomli_w
 from pydantic import BaseModel, ValidationError
 
 from mascot.errors import ConfigError
+from mascot.scenarios.files import read_text_file
 
 __all__ = [
     "apply_overrides",
@@ -28,12 +29,31 @@ __all__ = [
 ]
 
 
-def _parse_value(text: str) -> Any:
-    """A TOML value (number, bool, string, array, inline table); bare words become strings."""
+# The largest scenario, sweep or comparison file read: the shipped ones are a few kB, and a
+# road of 10,000 waypoints is about 0.3 MB; a 33 MB file took 160 s to parse before failing.
+MAX_TOML_BYTES = 4 * 2**20
+
+
+def _parse_value(item: str, text: str) -> Any:
+    """A TOML value (number, bool, string, array, inline table); bare words become strings.
+    One assignment per `--set`: a line break, or a second '=' outside a TOML value, is refused
+    (TOML would read a second line as another key, and drop it)."""
+    if "\n" in text or "\r" in text:
+        raise ConfigError(
+            f"--set {item!r}: the value holds a line break; give one KEY=VALUE per --set"
+        )
     try:
         return tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:
+        if "=" in text:
+            raise ConfigError(
+                f"--set {item!r}: the value {text!r} holds a second '='; give one KEY=VALUE "
+                "per --set (quote a string that contains '=')"
+            ) from None
         return text
+
+
+_DOTTED_KEY = re.compile(r"[A-Za-z0-9_-]+(\.[A-Za-z0-9_-]+)*")
 
 
 def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any]:
@@ -42,9 +62,10 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
     for item in overrides:
         key, sep, value = item.partition("=")
         key = key.strip()
-        if not sep or not key or any(not part for part in key.split(".")):
+        if not sep or not _DOTTED_KEY.fullmatch(key):
             raise ConfigError(
-                f"--set {item!r}: expected KEY=VALUE with a dotted key, e.g. swarm.n_agents=6"
+                f"--set {item!r}: expected KEY=VALUE with a dotted key of letters, digits, '_' "
+                "and '-', e.g. swarm.n_agents=6"
             )
         node = out
         parts = key.split(".")
@@ -53,7 +74,7 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
             if not isinstance(child, dict):
                 raise ConfigError(f"--set {key}: {part!r} is a value, not a table")
             node = child
-        node[parts[-1]] = _parse_value(value.strip())
+        node[parts[-1]] = _parse_value(item, value.strip())
     return out
 
 
@@ -118,24 +139,13 @@ def validate(model: type[BaseModel], data: dict[str, Any], *, base_dir: Path | N
 
 
 def read_toml(path: Path, what: str = "scenario file") -> dict[str, Any]:
-    """The table of a TOML file; ConfigError if it cannot be read as UTF-8 TOML."""
-    name = str(path)
-    if path.is_dir():
-        raise ConfigError(f"{what} {name!r}: is a directory, not a TOML file")
-    if not path.exists():
-        raise ConfigError(f"{what} {name!r}: not found")
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except UnicodeDecodeError as err:
-        raise ConfigError(
-            f"{what} {name!r}: not UTF-8 text (byte {err.start}); a scenario is a TOML file"
-        ) from None
-    except OSError as err:
-        raise ConfigError(f"{what} {name!r}: cannot be read ({err.strerror})") from None
+    """The table of a TOML file; ConfigError if it cannot be read as UTF-8 TOML (see
+    `read_text_file`: a FIFO or a device is refused before it is opened)."""
+    text = read_text_file(path, what, max_bytes=MAX_TOML_BYTES)
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
-        raise ConfigError(f"{what} {name!r}: invalid TOML ({err})") from None
+        raise ConfigError(f"{what} {str(path)!r}: invalid TOML ({err})") from None
 
 
 def load_as(model: type[BaseModel], path: str | Path, overrides: list[str] | None = None):

@@ -58,14 +58,15 @@ def _csv_profiles(sc: MicrogridScenario) -> DayProfiles:
     src, path = sc.grid.sources, sc.profiles.file
     if not path:
         raise ConfigError("profiles.file: a CSV path is required when profiles.source = 'file'")
-    if not Path(path).is_file():
-        raise ConfigError(f"profiles.file: profile CSV {path!r} not found")
     try:
         return load_profile_csv(
             Path(path), res_max_a=dict(zip(src.names, src.max_current_a, strict=True))
         )
     except ConfigError as err:  # about the file's content: name the key, then the file
-        detail = str(err).removeprefix(f"{Path(path).name}: ").removeprefix("profiles.")
+        detail = str(err)
+        for prefix in (f"path: profile CSV {str(Path(path))!r}: ", f"{Path(path).name}: "):
+            detail = detail.removeprefix(prefix)
+        detail = detail.removeprefix("profiles.")
         raise ConfigError(f"profiles.file: {path}: {detail}") from None
 
 

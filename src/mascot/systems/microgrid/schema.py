@@ -9,6 +9,7 @@ dotted key they are about.
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -156,10 +157,11 @@ class Profiles(_Strict):
     @field_validator("file")
     @classmethod
     def _relative_to_scenario(cls, value: str, info: ValidationInfo) -> str:
-        """A relative path is relative to the scenario file's folder (when loaded from one)."""
+        """A relative path is relative to the scenario file's folder (when loaded from one);
+        made absolute without following links (a link loop is the reader's to report)."""
         base = (info.context or {}).get("base_dir")
         if value and base is not None and not Path(value).is_absolute():
-            return str((Path(base) / value).resolve())
+            return os.path.abspath(Path(base) / value)
         return value
 
 
