@@ -79,3 +79,23 @@ def run_study() -> Callable[..., tuple[dict, dict[str, dict]]]:
         return json.loads((out / "summary.json").read_text()), runs
 
     return run
+
+
+def _assert_refused(proc: subprocess.CompletedProcess[str], words: tuple[str, ...]) -> None:
+    """What every refused input must get: exit 2, exactly one stderr line starting with
+    "error:" that names each of `words`, no traceback or warning, nothing on stdout."""
+    both = proc.stderr + proc.stdout
+    assert "Traceback" not in both, proc.stderr
+    assert "Warning" not in both, proc.stderr
+    assert proc.returncode == 2, (proc.returncode, proc.stdout, proc.stderr)
+    assert proc.stdout.strip() == ""
+    line = proc.stderr.strip()
+    assert "\n" not in line and line.startswith("error:"), line
+    for word in words:
+        assert word in line, f"{word!r} not named in: {line}"
+
+
+@pytest.fixture(scope="session")
+def assert_refused() -> Callable[[subprocess.CompletedProcess[str], tuple[str, ...]], None]:
+    """`assert_refused(proc, words)`: the process refused its input as bad input must be."""
+    return _assert_refused

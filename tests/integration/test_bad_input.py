@@ -88,6 +88,30 @@ CASES = {
     ),  # fmt: skip
     "invalid-toml": Case(SCEN, ("broken.toml", BROKEN_TOML), words=("broken.toml", "invalid TOML")),
     "empty-file": Case(SCEN, ("empty.toml", ""), words=("kind", "missing")),
+    "strategy-list": Case(SCEN, CH7, ('strategy=["grid"]',), words=("strategy", "grid")),
+    "huge-sample-time": Case(
+        SCEN, CH4, ("simulation.ts_s=1e308",), words=("simulation.ts_s", "(0, 10]")
+    ),
+    "huge-radius": Case(
+        SCEN, "ch4_semicircle_n5", ("path.radius_m=1e308",), words=("path.radius_m",)
+    ),
+    "huge-delay": Case(
+        SCEN, CH4, ("comm.delay_steps=1000000000",), words=("comm.delay_steps", "[0, 1000]")
+    ),
+    "huge-delay-ch6": Case(
+        SCEN, CH6, ("comm.delay_steps=1000000000",), words=("comm.delay_steps",)
+    ),
+    "tiny-bandwidth-cell": Case(SCEN, CH4, ("bandwidth.cell_m=1e-9",), words=("bandwidth.cell_m",)),
+    "bandwidth-nodes": Case(
+        SCEN, CH4, ("bandwidth.cell_m=0.01",), words=("bandwidth.cell_m", "nodes")
+    ),
+    "huge-vertices": Case(
+        SCEN,
+        CH4,
+        ("area.vertices=[[0,0],[1e308,0],[1e308,1e308],[0,1e308]]",),
+        words=("area.vertices", "100 km"),
+    ),
+    "huge-int-agents": Case(SCEN, CH4, ("swarm.n_agents=" + "9" * 30,), words=("swarm.n_agents",)),
     "set-newline": Case(SCEN, CH4, ("swarm.n_agents=3\nnmpc.np=0",), words=("line break",)),
     "set-second-equals": Case(SCEN, CH4, ("swarm.n_agents=3=4",), words=("second '='",)),
     "set-bad-key": Case(SCEN, CH4, ("swarm n_agents=3",), words=("dotted key",)),
@@ -455,13 +479,13 @@ CASES = {
         SCEN, "ch7_grid_n9", ("grid.kd=-1",), words=("grid.kd", "greater than 0")
     ),
     "grid-m-zero": Case(
-        SCEN, "ch7_grid_n9", ("grid.m_mps=0",), words=("grid.m_mps", "greater than 0")
+        SCEN, "ch7_grid_n9", ("grid.m_mps=0",), words=("grid.m_mps", "[0.01, 20] m/s")
     ),
     "grid-gamma-negative": Case(
         SCEN,
         "ch7_grid_n9",
         ("grid.gamma_m=-0.5",),
-        words=("grid.gamma_m", "greater than or equal to 0"),
+        words=("grid.gamma_m", "[0, 10000] m"),
     ),
     "grid-random-start-separation": Case(
         SCEN,
@@ -479,16 +503,14 @@ CASES = {
         SCEN, "ch7_grid_n9", ("grid.corner_rule=wild",), words=("grid.corner_rule",)
     ),
     # ---- ch. 6 event-triggered DMPC
-    "et-epsilon-one": Case(SCEN, CH6, ("comm.epsilon=1",), words=("comm.epsilon", "less than 1")),
+    "et-epsilon-one": Case(SCEN, CH6, ("comm.epsilon=1",), words=("comm.epsilon", "[0, 0.99]")),
     "et-epsilon-negative": Case(
-        SCEN, CH6, ("comm.epsilon=-0.1",), words=("comm.epsilon", "greater than or equal to 0")
+        SCEN, CH6, ("comm.epsilon=-0.1",), words=("comm.epsilon", "[0, 0.99]")
     ),
     "et-t-max-zero": Case(SCEN, CH6, ("comm.t_max=0",), words=("comm.t_max",)),
     "et-horizon-zero": Case(SCEN, CH6, ("nmpc.horizon=0",), words=("nmpc.horizon",)),
     "et-one-agent": Case(SCEN, CH6, ("swarm.n_agents=1",), words=("swarm.n_agents",)),
-    "et-tau-negative": Case(
-        SCEN, CH6, ("nmpc.tau_s=-0.3",), words=("nmpc.tau_s", "greater than 0")
-    ),
+    "et-tau-negative": Case(SCEN, CH6, ("nmpc.tau_s=-0.3",), words=("nmpc.tau_s", "[0.01, 10]")),
     "et-weight-negative": Case(SCEN, CH6, ("nmpc.weights.q_p=-1",), words=("nmpc.weights.q_p",)),
     "et-unknown-protocol": Case(
         SCEN, CH6, ('comm.protocol="gossip"',), words=("comm.protocol", "gossip")

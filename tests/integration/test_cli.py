@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -390,7 +391,6 @@ BASE = {"seed": 0, "swarm": {"n_agents": 5}, "grid": {"x": [0, 1, 2]}, "name": "
         ("name=True", "name", "True"),  # TOML bools are lower case
         ("name=", "name", ""),
         ('name="a=b"', "name", "a=b"),
-        ("name=a=b", "name", "a=b"),
         ("x=[1,2]", "x", [1, 2]),
         ("x=[[0.0, 1.5], [2, 3]]", "x", [[0.0, 1.5], [2, 3]]),
         ('x=["a", "b"]', "x", ["a", "b"]),
@@ -403,6 +403,19 @@ def test_override_values(item, key, value):
     result = apply_overrides(BASE, [item])
     assert result[key] == value
     assert type(result[key]) is type(value)
+
+
+@pytest.mark.parametrize(
+    ("item", "words"),
+    [
+        ("name=a=b", "second '='"),  # one assignment per --set: quote a string with '='
+        ("swarm.n_agents=3\nnmpc.np=0", "line break"),  # TOML would drop the second line
+        ("swarm n_agents=3", "dotted key"),
+    ],
+)
+def test_an_override_is_one_assignment(item, words):
+    with pytest.raises(ConfigError, match=re.escape(words)):
+        apply_overrides(BASE, [item])
 
 
 def test_override_nested_existing_and_new():

@@ -12,20 +12,26 @@ from mascot.run.scenarios import load_scenario
 from mascot.run.sweep import is_sweep, load_sweep
 from mascot.scenarios.comparison_schema import ComparedRun, ComparisonFile
 from mascot.scenarios.files import named_scenarios
+from mascot.scenarios.schema import range_of
 from mascot.scenarios.sweep_schema import SweepFile
 
 DOC = (Path(__file__).resolve().parents[2] / "docs" / "scenarios.md").read_text()
 
 
-def _keys(model: type[BaseModel], prefix: str = ""):
+def _fields(model: type[BaseModel], prefix: str = ""):
+    """(dotted key, field) of every leaf key of a scenario model."""
     for name, field in model.model_fields.items():
         args = typing.get_args(field.annotation) or (field.annotation,)
         subs = [a for a in args if isinstance(a, type) and issubclass(a, BaseModel)]
         if subs:
             for sub in subs:
-                yield from _keys(sub, f"{prefix}{name}.")
+                yield from _fields(sub, f"{prefix}{name}.")
         else:
-            yield f"{prefix}{name}"
+            yield f"{prefix}{name}", field
+
+
+def _keys(model: type[BaseModel]):
+    return (key for key, _ in _fields(model))
 
 
 @pytest.mark.parametrize(
@@ -34,6 +40,23 @@ def _keys(model: type[BaseModel], prefix: str = ""):
 def test_every_key_is_documented(model):
     missing = sorted({k for k in _keys(model) if f"`{k}`" not in DOC})
     assert not missing
+
+
+@pytest.mark.parametrize("model", list(SCENARIO_MODELS.values()))
+def test_every_range_is_documented_beside_its_key(model):
+    """A key declared with a physical `Range` has that range, as its error message states it,
+    in a row of docs/scenarios.md that names the key."""
+    rows = [line for line in DOC.splitlines() if line.startswith("|")]
+    wrong = []
+    for key, field in _fields(model):
+        bounds = range_of(field)
+        if bounds is None:
+            continue
+        low, high, open_low = bounds
+        shown = f"{'(' if open_low else '['}{low:g}, {high:g}]"
+        if not any(f"`{key}`" in row and shown in row for row in rows):
+            wrong.append(f"{key} {shown}")
+    assert not wrong
 
 
 @pytest.mark.parametrize("path", list(named_scenarios().values()), ids=lambda p: p.stem)

@@ -298,12 +298,15 @@ def validate(
     ],
     overrides: SetOption = None,
 ) -> None:
-    """Check a scenario, comparison or sweep file (and overrides) without running it."""
+    """Check a scenario, comparison or sweep file (and overrides) without running it; a sweep
+    that names `metrics` runs its first run, the only way to know the keys it produces."""
     from mascot.run.compare import is_comparison, load_comparison
+    from mascot.run.engine import failure_line
     from mascot.run.registry import runner_for
     from mascot.run.scenarios import load_scenario
-    from mascot.run.sweep import is_sweep, load_sweep
+    from mascot.run.sweep import check_metrics, is_sweep, load_sweep
 
+    failed: list[str] = []  # the run a sweep's metric names were checked on, if it failed
     try:
         path = _scenario_path(scenario)
         if is_comparison(path):
@@ -312,11 +315,18 @@ def validate(
             what = spec.spec.description
         elif is_sweep(path):
             sweep = load_sweep(path, overrides)  # every run's scenario, checked
+            with warnings.catch_warnings():  # the run's own warnings are not the file's
+                warnings.simplefilter("ignore")
+                ran = check_metrics(sweep)  # the metric names, against the first run's metrics
+            specs = {s.label: s for s in sweep.plan}
+            failed = [failure_line(specs[k], o["error"]) for k, o in ran.items() if "error" in o]
             scenarios = []
             what = (
                 f"{sweep.spec.description or 'sweep'}; {len(sweep.points)} points x "
                 f"{len(sweep.seeds)} seeds = {len(sweep.plan)} runs"
             )
+            if ran:
+                what += f"; metrics checked on run {', '.join(ran)}"
         else:
             scenarios = [load_scenario(path, overrides)]
             what = scenarios[0].description or scenarios[0].kind
@@ -324,6 +334,11 @@ def validate(
             runner_for(sc).check(sc)
     except ConfigError as err:
         raise _fail(str(err)) from None
+    for line in failed:
+        console.print(f"[bold red]error:[/] {escape(line)} (so the metric names are unchecked)",
+                      highlight=False, soft_wrap=True)  # fmt: skip
+    if failed:
+        raise typer.Exit(code=1)
     out.print(f"{escape(str(path))}: valid ({escape(what)})", highlight=False, soft_wrap=True)
 
 
@@ -465,7 +480,7 @@ def sweep(
     A failed run does not stop the others: it is listed (exit 1) and --resume retries it."""
     from mascot.run.engine import check_study_folder
     from mascot.run.executors import open_executor
-    from mascot.run.sweep import load_sweep, point_name, run_sweep
+    from mascot.run.sweep import load_sweep, run_sweep
 
     try:
         with open_executor(engine, jobs=jobs, address=address) as executor:
@@ -487,10 +502,8 @@ def sweep(
                       highlight=False, soft_wrap=True)  # fmt: skip
     if not quiet and any(row.stats for row in result.rows):
         out.print(sweep_table(plan, result))
-    points = {label: row.values for row in result.rows for label in row.labels}
-    for label, error in result.failures.items():
-        console.print(f"[bold red]failed:[/] {label} ({escape(point_name(points[label]))}): "
-                      f"{escape(error)}", highlight=False, soft_wrap=True)  # fmt: skip
+    for error in result.failures.values():  # "run LABEL failed: its keys and values: error"
+        console.print(f"[bold red]{escape(error)}[/]", highlight=False, soft_wrap=True)
     out.print(f"results in {escape(str(target))}", highlight=False, soft_wrap=True)
     if result.failures:
         console.print(f"[bold red]error:[/] {len(result.failures)} of {len(plan.plan)} runs "

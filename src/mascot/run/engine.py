@@ -11,13 +11,15 @@ Workers only compute: `execute(spec)` rebuilds the scenario from the spec's data
 it and returns the metrics (and, for a kept folder, the folder's files as bytes). Everything
 is written here, in the calling process, so local processes and a Dask cluster on other
 machines behave the same and a worker never needs the study folder. A run that raises is
-recorded and the study goes on; the caller decides what a study with failures means.
+recorded and the study goes on; the caller decides what a study with failures means. A
+spec's `what` (the varied keys and values of a sweep's run) is named in its error line.
 
 Library code: nothing here prints; progress goes to a callback.
 """
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import tempfile
@@ -38,9 +40,12 @@ __all__ = [
     "Tally",
     "check_study_folder",
     "execute",
+    "failure_line",
     "one_line",
     "open_study_folder",
+    "outcomes",
     "run_plan",
+    "stored_metrics",
     "write_atomic",
 ]
 
@@ -99,6 +104,12 @@ def one_line(err: BaseException) -> str:
     if isinstance(err, ConfigError):
         return text
     return f"{type(err).__name__}: {text}" if text else type(err).__name__
+
+
+def failure_line(spec: RunSpec, error: str) -> str:
+    """The error of a failed run as recorded: with the spec's `what`, which run it was
+    ("run p1_run0 failed: sensors.bits=12, seed=1234: RuntimeError: ..."), else as it is."""
+    return f"run {spec.label} failed: {spec.what}: {error}" if spec.what else error
 
 
 # ------------------------------------------------------------------- on the worker
@@ -200,6 +211,15 @@ def _reuse(out_dir: Path, plan: list[RunSpec], *, overwrite: bool) -> dict[str, 
     return reused
 
 
+def stored_metrics(out_dir: Path, kind: str, plan: list[RunSpec]) -> dict[str, dict]:
+    """Metrics of the specs of `plan` stored (under any label) in the study folder `out_dir` of
+    `kind` from the same inputs, by the spec's label; nothing is written."""
+    if not is_mascot_folder(Path(out_dir), kind):
+        return {}
+    stored = _stored(Path(out_dir))
+    return {s.label: stored[s.sha256][1] for s in plan if s.sha256 in stored}
+
+
 def _record(out_dir: Path, spec: RunSpec, outcome: dict, *, overwrite: bool) -> str | None:
     """Write the outcome of one run; return its error line, or None if it finished."""
     folder = out_dir / "runs" / spec.label
@@ -226,12 +246,13 @@ def _record(out_dir: Path, spec: RunSpec, outcome: dict, *, overwrite: bool) -> 
             (folder / ERROR).unlink(missing_ok=True)
             return None
     (folder / METRICS).unlink(missing_ok=True)  # no stale numbers beside the error
+    error = failure_line(spec, error)
     record = {"label": spec.label, "error": error, "scenario_sha256": spec.sha256}
     write_atomic(folder / ERROR, json.dumps(record, indent=2) + "\n")
     return error
 
 
-def _outcomes(specs: list[RunSpec], executor: Executor | None) -> Iterator[tuple[RunSpec, dict]]:
+def outcomes(specs: list[RunSpec], executor: Executor | None) -> Iterator[tuple[RunSpec, dict]]:
     """(spec, outcome) as runs finish: in order in this process without an executor (easy to
     debug, warnings reach the caller), else in order of completion."""
     if executor is None:
@@ -256,6 +277,7 @@ def run_plan(
     resume: bool = True,
     overwrite: bool = False,
     progress: Callable[[Tally], None] | None = None,
+    ran: dict[str, dict] | None = None,
     **info: object,
 ) -> PlanResult:
     """Run every spec of `plan` (or reuse it) into the study folder `out_dir` of `kind`.
@@ -263,7 +285,8 @@ def run_plan(
     `executor` is any `concurrent.futures.Executor` (a process pool, a Dask cluster's
     `get_executor()`); None runs in this process. With `resume`, a run whose metrics are
     stored from the same inputs (`RunSpec.sha256`, under any label) is not run again; failed
-    runs always are.
+    runs always are. `ran` holds outcomes of `execute` computed before, by label (a sweep's
+    first run, run alone to check its metric names): they are recorded, not run again.
     `info` goes into a new folder's marker. Progress is reported after every run.
     """
     plan = list(plan)
@@ -282,7 +305,11 @@ def run_plan(
                            time.perf_counter() - start))  # fmt: skip
 
     report()
-    for spec, outcome in _outcomes([s for s in plan if s.label not in stored], executor):
+    ran = {label: outcome for label, outcome in (ran or {}).items() if label not in stored}
+    todo = [s for s in plan if s.label not in stored]
+    before = ((s, ran[s.label]) for s in todo if s.label in ran)
+    rest = outcomes([s for s in todo if s.label not in ran], executor)
+    for spec, outcome in itertools.chain(before, rest):
         error = _record(out_dir, spec, outcome, overwrite=overwrite)
         if error is None:
             finished[spec.label] = outcome["metrics"]

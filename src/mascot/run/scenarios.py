@@ -48,7 +48,7 @@ def scenario_model(data: dict[str, Any]) -> type[BaseModel]:
     if not strategies:
         return SCENARIO_MODELS[(kind, None)]
     strategy = data.get("strategy", DEFAULT_STRATEGY[kind])
-    if (kind, strategy) not in SCENARIO_MODELS:
+    if not isinstance(strategy, str) or (kind, strategy) not in SCENARIO_MODELS:
         raise ConfigError(
             f"strategy: {strategy!r} is not a {kind} strategy; allowed: {', '.join(strategies)}"
         )

@@ -9,9 +9,10 @@ error naming the key.
 
 from __future__ import annotations
 
-from typing import Annotated
+import typing
+from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field
 
 __all__ = [
     "MAX_AGENT_STEPS",
@@ -19,12 +20,60 @@ __all__ = [
     "NonNegative",
     "OutputConfig",
     "Positive",
+    "Range",
     "ScenarioBase",
     "check_run_length",
+    "range_of",
 ]
 
 Positive = Annotated[float, Field(gt=0)]
 NonNegative = Annotated[float, Field(ge=0)]
+
+
+def Range(  # noqa: N802 (a type, as pydantic's own constrained types are spelled)
+    low: float,
+    high: float,
+    unit: str,
+    why: str,
+    *,
+    integer: bool = False,
+    open_low: bool = False,
+) -> Any:
+    """A number with a physical range: [low, high] (`open_low`: (low, high]) in `unit`.
+
+    Out of range is one line naming the range, the unit and `why` (what makes the range:
+    the thesis' parameter tables, the hardware, or what the simulation can hold), e.g.
+    `simulation.ts_s: must be in (0, 10] s (a control period; ...) (got 1e+308)`. Stated here,
+    a bound keeps an extreme value from reaching numpy (an overflow, a huge allocation).
+    `docs/scenarios.md` states the same range beside the key (`tests/unit/test_docs.py`).
+    """
+    shown = f"{'(' if open_low else '['}{low:g}, {high:g}]{' ' + unit if unit else ''}"
+
+    def check(value: float) -> float:
+        inside = (value > low if open_low else value >= low) and value <= high
+        if not inside:
+            raise ValueError(f"must be in {shown} ({why})")
+        return value
+
+    return Annotated[
+        int if integer else float,
+        AfterValidator(check),
+        Field(json_schema_extra={"range": [low, high], "open_low": open_low, "unit": unit}),
+    ]
+
+
+def range_of(field_info: Any) -> tuple[float, float, bool] | None:
+    """(low, high, open_low) of a field declared with `Range`, also inside `Range(...) | None`
+    (None for any other field)."""
+    extras = [getattr(field_info, "json_schema_extra", None)]
+    for arg in typing.get_args(getattr(field_info, "annotation", None)):
+        extras += [getattr(m, "json_schema_extra", None) for m in getattr(arg, "__metadata__", ())]
+    for extra in extras:
+        if isinstance(extra, dict) and "range" in extra:
+            low, high = extra["range"]
+            return low, high, extra["open_low"]
+    return None
+
 
 # A swarm run keeps its whole trace in memory: at most this many control steps, and this many
 # agent-steps (steps x agents), about 3 GB of trace (docs/scenarios.md).
@@ -60,4 +109,6 @@ class ScenarioBase(_Strict):
 
     name: str = "unnamed"
     description: str = ""
-    seed: Annotated[int, Field(ge=0)] = 0
+    seed: Range(
+        0, 1e12, "", "any seed up to 10^12 fits every integer type it reaches", integer=True
+    ) = 0

@@ -45,16 +45,20 @@ def _with(data: dict[str, Any], dotted: str, value: Any) -> dict[str, Any]:
 @dataclass(frozen=True)
 class RunSpec:
     """One run of a study: its label (the record's folder name), the resolved scenario as a
-    dict, its seed, whether to keep its full run folder, and the data files it reads."""
+    dict, its seed, whether to keep its full run folder, the data files it reads, and what
+    sets it apart from the study's other runs (named in its error, if it fails)."""
 
     label: str
     scenario: dict[str, Any]  # scenario.model_dump(mode="json", exclude_none=True)
     seed: int
     keep_folder: bool = False  # trace, plots and metrics in <study>/<label>/, not only metrics
     data_files: dict[str, str] = field(default_factory=dict)  # dotted key -> file contents
+    what: str = ""  # e.g. "sensors.bits=12, seed=1234" (not hashed: it names, it is no input)
 
     @classmethod
-    def from_scenario(cls, label: str, scenario: BaseModel, *, keep_folder: bool = False):
+    def from_scenario(
+        cls, label: str, scenario: BaseModel, *, keep_folder: bool = False, what: str = ""
+    ):
         """The spec of a validated scenario model (what `load_scenario` returns)."""
         data = scenario.model_dump(mode="json", exclude_none=True)
         files = {}
@@ -62,7 +66,7 @@ class RunSpec:
             path = _get(data, key)
             if isinstance(path, str) and path and Path(path).is_file():
                 files[key] = Path(path).read_text(encoding="utf-8")
-        return cls(label, data, scenario.seed, keep_folder, files)
+        return cls(label, data, scenario.seed, keep_folder, files, what)
 
     @cached_property
     def sha256(self) -> str:

@@ -6,6 +6,7 @@ docs/scenarios.md). A swarm system states its scenario model from these and
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Literal
 
 import numpy as np
@@ -19,7 +20,7 @@ from pydantic import (
 )
 from shapely.geometry.polygon import orient
 
-from mascot.scenarios.schema import NonNegative, Positive, _Strict
+from mascot.scenarios.schema import Range, _Strict
 
 __all__ = [
     "AltitudeConfig",
@@ -39,6 +40,33 @@ __all__ = [
 ]
 
 
+# The physical ranges of the shared sections (docs/scenarios.md states each beside its key).
+Coordinate = Range(-1e5, 1e5, "m", "a swarm's world lies within 100 km of its origin")
+Extent = Range(0, 1e5, "m", "an area up to 100 km across", open_low=True)
+Bandwidth = Range(0, 1e7, "kbit/s", "a link of up to 10 Gbit/s", open_low=True)
+Altitude = Range(0, 1000, "m", "a drone flies below 1 km", open_low=True)
+PathSpeed = Range(0, 20, "m/s", "a multirotor cruises below 20 m/s", open_low=True)
+# The random bandwidth field of `uniform` has one node per cell_m over the area's bounding box.
+MAX_BANDWIDTH_NODES = 10_000_000
+
+
+def check_bandwidth_nodes(area: AreaConfig, bandwidth: BandwidthConfig) -> None:
+    """ValueError naming `bandwidth.cell_m` if the uniform field's node grid over the area
+    would exceed MAX_BANDWIDTH_NODES (80 MB of float64), before anything is allocated."""
+    xmin, ymin, xmax, ymax = area.bounds
+    c = bandwidth.cell_m
+    nodes = (math.floor((xmax - xmin) / c) + 2) * (math.floor((ymax - ymin) / c) + 2)
+    if nodes > MAX_BANDWIDTH_NODES:
+        # The smallest cell within the budget: (w / c + 2)(h / c + 2) = N solved for c.
+        w, h, n = xmax - xmin, ymax - ymin, MAX_BANDWIDTH_NODES - 4
+        least = ((w + h) + math.sqrt((w + h) ** 2 + n * w * h)) / n
+        raise ValueError(
+            f"bandwidth.cell_m: a {c:g} m cell over the {xmax - xmin:g} x {ymax - ymin:g} m area "
+            f"is {nodes:.3g} bandwidth nodes; at most {MAX_BANDWIDTH_NODES:,} "
+            f"(cell_m >= {math.ceil(least * 1e4) / 1e4:g} m here)"
+        )
+
+
 def check_sample_time(ts_s: float, speed_mps: float, safety_m: float, speed_key: str) -> None:
     """ValueError naming `simulation.ts_s` if two agents at `speed_mps` per axis could close
     in by the safety distance within one step (and so pass each other between samples)."""
@@ -53,8 +81,12 @@ def check_sample_time(ts_s: float, speed_mps: float, safety_m: float, speed_key:
 
 
 class SimulationConfig(_Strict):
-    ts_s: Positive = 0.1
-    max_time_s: Positive = 900.0
+    ts_s: Range(
+        0, 10, "s", "a control period; the thesis' loops run at 10-100 Hz", open_low=True
+    ) = 0.1
+    max_time_s: Range(
+        0, 1e6, "s", "up to 11.6 days; a run's trace caps its steps further", open_low=True
+    ) = 900.0
 
 
 class AreaConfig(_Strict):
@@ -65,9 +97,9 @@ class AreaConfig(_Strict):
     are the rectangle shorthand and may not be given along with `vertices`.
     """
 
-    width_m: Positive = 160.0
-    height_m: Positive = 100.0
-    vertices: list[tuple[float, float]] | None = None
+    width_m: Extent = 160.0
+    height_m: Extent = 100.0
+    vertices: list[tuple[Coordinate, Coordinate]] | None = None
 
     @field_validator("vertices")
     @classmethod
@@ -129,10 +161,10 @@ class BandwidthHotspot(_Strict):
     """One Gaussian hotspot of Eq. (6.6) for `bandwidth.kind = "hotspots"`: centre (x_m, y_m) m,
     `peak_kbps` kbit/s added to the base at the centre, width `sigma_m` m."""
 
-    x_m: float
-    y_m: float
-    peak_kbps: Positive
-    sigma_m: Positive
+    x_m: Coordinate
+    y_m: Coordinate
+    peak_kbps: Bandwidth
+    sigma_m: Extent
 
 
 class BandwidthConfig(_Strict):
@@ -144,11 +176,11 @@ class BandwidthConfig(_Strict):
     the other kinds, only the nodes the plots draw."""
 
     kind: Literal["uniform", "diagonal", "horizontal", "hotspots"] = "uniform"
-    min_kbps: Positive = 500.0
-    max_kbps: Positive = 5000.0
-    cell_m: Positive = 25.0
+    min_kbps: Bandwidth = 500.0
+    max_kbps: Bandwidth = 5000.0
+    cell_m: Range(0.01, 1e5, "m", "a node spacing from 1 cm to 100 km") = 25.0
     interpolation: Literal["linear", "nearest"] = "linear"
-    transition_m: NonNegative = 0.0
+    transition_m: Range(0, 1e5, "m", "a ramp no wider than 100 km") = 0.0
     # Placed for the default 160 x 100 m area: the first brings the peak to max_kbps.
     hotspots: list[BandwidthHotspot] = [
         BandwidthHotspot(x_m=40.0, y_m=65.0, peak_kbps=4500.0, sigma_m=25.0),
@@ -165,8 +197,8 @@ class BandwidthConfig(_Strict):
 class AltitudeConfig(_Strict):
     """Altitude bounds (4.4), also the range of the bandwidth map (4.19)."""
 
-    z_min_m: Positive = 4.0
-    z_max_m: Positive = 10.0
+    z_min_m: Altitude = 4.0
+    z_max_m: Altitude = 10.0
 
     def check_start(self, z0: float, key: str) -> None:
         """A start altitude z0 (m) must lie in the bounds; ValueError naming `key` otherwise."""
@@ -184,24 +216,32 @@ class AltitudeConfig(_Strict):
 
 
 class CameraConfig(_Strict):
-    aperture_deg: Annotated[float, Field(gt=0, lt=180)] = 90.0
+    aperture_deg: Range(
+        0,
+        170,
+        "deg",
+        "a camera's field of view; tan(phi/2) grows without bound at 180",
+        open_low=True,
+    ) = 90.0
 
 
 class SwarmConfig(_Strict):
-    n_agents: Annotated[int, Field(ge=2, le=20)] = 5
-    initial_altitude_m: Positive = 6.0
-    initial_spacing_m: Positive = 6.0
+    n_agents: Range(2, 20, "", "a leader and up to 19 followers (ch. 4, 5)", integer=True) = 5
+    initial_altitude_m: Altitude = 6.0
+    initial_spacing_m: Range(
+        0, 1e4, "m", "followers start within 10 km of the leader", open_low=True
+    ) = 6.0
     actuation_graph: Literal["star", "star_chain"] = "star"
 
 
 class SinePath(_Strict):
     kind: Literal["sine"] = "sine"
-    x_start_m: float = 20.0
-    x_end_m: float = 140.0
-    y_center_m: float = 50.0
-    amplitude_m: NonNegative = 20.0
-    periods: Positive = 1.0
-    speed_mps: Positive | None = None
+    x_start_m: Coordinate = 20.0
+    x_end_m: Coordinate = 140.0
+    y_center_m: Coordinate = 50.0
+    amplitude_m: Range(0, 1e5, "m", "a sine within the world's 100 km") = 20.0
+    periods: Range(0, 1e4, "", "up to 10,000 periods of the sine", open_low=True) = 1.0
+    speed_mps: PathSpeed | None = None
 
     @model_validator(mode="after")
     def _order(self) -> SinePath:
@@ -212,25 +252,31 @@ class SinePath(_Strict):
 
 class SemicirclePath(_Strict):
     kind: Literal["semicircle"] = "semicircle"
-    center_x_m: float = 80.0
-    center_y_m: float = 20.0
-    radius_m: Positive = 45.0
-    speed_mps: Positive | None = None
+    center_x_m: Coordinate = 80.0
+    center_y_m: Coordinate = 20.0
+    radius_m: Range(0, 1e5, "m", "a path within the world's 100 km", open_low=True) = 45.0
+    speed_mps: PathSpeed | None = None
 
 
 class RoadPath(_Strict):
     kind: Literal["road"] = "road"
-    waypoints_m: Annotated[list[tuple[float, float]], Field(min_length=2)] = [
+    waypoints_m: Annotated[
+        list[tuple[Coordinate, Coordinate]], Field(min_length=2, max_length=10_000)
+    ] = [
         (20.0, 25.0),
         (70.0, 25.0),
         (70.0, 75.0),
         (140.0, 75.0),
     ]
-    corner_radius_m: NonNegative = 15.0
-    speed_mps: Positive | None = None
+    corner_radius_m: Range(0, 1e5, "m", "a corner within the world's 100 km") = 15.0
+    speed_mps: PathSpeed | None = None
 
 
 PathConfig = Annotated[SinePath | SemicirclePath | RoadPath, Field(discriminator="kind")]
+
+
+# The longest a copy may be held on the channel (1,000 control steps: 100 s at 10 Hz).
+MAX_DELAY_STEPS = 1000
 
 
 class CommConfig(_Strict):
@@ -241,8 +287,12 @@ class CommConfig(_Strict):
     copies can overtake each other). All zero: the ideal channel."""
 
     loss: Annotated[float, Field(ge=0, lt=1)] = 0.0
-    delay_steps: Annotated[int, Field(ge=0)] = 0
-    jitter_steps: Annotated[int, Field(ge=0)] = 0
+    delay_steps: Range(
+        0, MAX_DELAY_STEPS, "steps", "a copy held longer is as good as lost", integer=True
+    ) = 0
+    jitter_steps: Range(
+        0, MAX_DELAY_STEPS, "steps", "a copy held longer is as good as lost", integer=True
+    ) = 0
 
     @property
     def ideal(self) -> bool:

@@ -5,11 +5,11 @@ the metrics' transient (docs/scenarios.md), and the checks that tie them to the 
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Literal
 
-from pydantic import Field, model_validator
+from pydantic import model_validator
 
-from mascot.scenarios.schema import NonNegative, Positive, _Strict, check_run_length
+from mascot.scenarios.schema import Range, _Strict, check_run_length
 from mascot.swarm.schema import check_sample_time
 
 __all__ = [
@@ -21,43 +21,55 @@ __all__ = [
     "NmpcConfig",
     "RecoveryConfig",
     "SafetyConfig",
+    "Weight",
     "WeightsConfig",
     "check_leader_follower",
 ]
+
+# A cost weight of Tables 4.1 and 5.1 (0.001 to 15; `mascot tune` searches 1e-4 to 20). Above
+# 1000, the collision penalty's scale, the tracking terms would outweigh the exact penalty of
+# the collision slack and the QP's Hessian would span more than 1e9 (with w_u = 0.001).
+Weight = Range(0, 1000, "", "Tables 4.1, 5.1 use 0.001-15; above 1000 the QP is ill-conditioned")
+
+
+# A planar speed bound (4.6): 0.7 and 1 m/s in Sec. 4.6 (the ch. 4 study flies the leader at up to
+# 0.95 m/s). Below 1 cm/s a swarm covers nothing in any mission, and the steps of a climb or a
+# path (distance / speed / T_s) would overflow.
+Speed = Range(0.01, 20, "m/s", "Sec. 4.6 uses 0.7-1 m/s; a multirotor cruises below 20 m/s")
 
 
 class LeaderTrackingWeights(_Strict):
     """J_1,T, Eq. (4.9); Table 4.1 read with its header shift undone (DESIGN.md)."""
 
-    w_p: NonNegative = 1.5
-    w_z: NonNegative = 5.0
-    w_u: NonNegative = 0.001
-    w_du: NonNegative = 0.001
+    w_p: Weight = 1.5
+    w_z: Weight = 5.0
+    w_u: Weight = 0.001
+    w_du: Weight = 0.001
 
 
 class FollowerTrackingWeights(_Strict):
     """J_i,T, Eq. (4.10)."""
 
-    w_l: NonNegative = 0.5
-    w_z: NonNegative = 1.5
-    w_u: NonNegative = 0.001
-    w_du: NonNegative = 0.001
+    w_l: Weight = 0.5
+    w_z: Weight = 1.5
+    w_u: Weight = 0.001
+    w_du: Weight = 0.001
 
 
 class LeaderRecoveryWeights(_Strict):
     """J_1,S, Eq. (4.16): no path term."""
 
-    w_z: NonNegative = 0.5
-    w_u: NonNegative = 0.001
-    w_du: NonNegative = 0.001
+    w_z: Weight = 0.5
+    w_u: Weight = 0.001
+    w_du: Weight = 0.001
 
 
 class FollowerRecoveryWeights(_Strict):
     """J_i,S, Eq. (4.17): no input terms, J_f over the actuation graph."""
 
-    w_l: NonNegative = 1.5
-    w_z: NonNegative = 1.5
-    w_f: NonNegative = 0.3
+    w_l: Weight = 1.5
+    w_z: Weight = 1.5
+    w_f: Weight = 0.3
 
 
 class WeightsConfig(_Strict):
@@ -74,18 +86,49 @@ class NmpcConfig(_Strict):
     qp_solver: Literal["piqp", "daqp"] = "piqp"
     # The real-time iteration's proximal damping lambda (controllers.nmpc.RtiSolver): 0 in
     # ch. 4, whose rate bound (4.7) damps it; ch. 5 (no rate bound) sets it in its files.
-    levenberg_marquardt: Annotated[float, Field(ge=0, le=100)] = 0.0
-    np: Annotated[int, Field(ge=1, le=50)] = 5
-    nc: Annotated[int, Field(ge=1, le=50)] = 2
-    r_overlap: Annotated[float, Field(gt=0, lt=1)] = 0.4
-    r_safe_m: Positive = 2.0
-    collision_margin_m: NonNegative = 0.4
-    leader_uxy_max_mps: Positive = 0.7
-    follower_uxy_max_mps: Positive = 1.0
-    uz_max_mps: Positive = 0.1
-    du_max_mps: Positive = 0.1
-    smooth_eps_m: Positive = 0.05
-    collision_penalty: Positive = 1000.0
+    levenberg_marquardt: Range(
+        0, 100, "", "the ch. 5 files use 0.01; at 100 the plan barely moves from the last one"
+    ) = 0.0
+    # The horizons fix the QP's size: 3 nc inputs, and constraints on np predicted samples per
+    # neighbour. At np = 30, nc = 10 and 20 agents a follower's solve takes up to ~30 ms, within
+    # the 0.1 s sample; nc = 50 took 100 s to build and 30 ms a solve for 5 agents.
+    np: Range(
+        1, 30, "samples", "Sec. 4.6 uses 5; up to 30 the QP solves in real time", integer=True
+    ) = 5
+    nc: Range(
+        1, 10, "samples", "Sec. 4.6 uses 2; up to 10 the QP solves in real time", integer=True
+    ) = 2
+    r_overlap: Range(
+        0,
+        0.95,
+        "",
+        "(4.15): neighbours' footprints overlap by 1 - r; 0.4 in Sec. 4.6",
+        open_low=True,
+    ) = 0.4
+    r_safe_m: Range(
+        0.05, 50, "m", "Sec. 4.6 uses 2 m; 5 cm for a palm-sized drone, 50 m for a large one"
+    ) = 2.0
+    collision_margin_m: Range(0, 10, "m", "a buffer of a few decimetres (0.4 m in the files)") = 0.4
+    leader_uxy_max_mps: Speed = 0.7
+    follower_uxy_max_mps: Speed = 1.0
+    uz_max_mps: Range(
+        0.01, 10, "m/s", "Sec. 4.6 uses 0.1 m/s; a multirotor climbs below 10 m/s"
+    ) = 0.1
+    du_max_mps: Range(
+        0.001, 10, "m/s per sample", "Sec. 4.6 uses 0.1; below 1 mm/s per sample nothing moves"
+    ) = 0.1
+    smooth_eps_m: Range(
+        0.001,
+        1,
+        "m",
+        "5 cm in the files; the norm errs by 1.5 eps, and below 1 mm the QP is ill-conditioned",
+    ) = 0.05
+    collision_penalty: Range(
+        1,
+        1e6,
+        "1/m",
+        "1000 in the files, above the weights (exact); above 1e6 the QP is ill-conditioned",
+    ) = 1000.0
     weights: WeightsConfig = WeightsConfig()
 
     @model_validator(mode="after")
@@ -93,6 +136,13 @@ class NmpcConfig(_Strict):
         if self.nc > self.np:
             raise ValueError(f"nc: must be <= np ({self.np}), got {self.nc}")
         return self
+
+
+# An overlap of the recovery band (0.25-0.5 in the files): 1 would need two footprints on the
+# same spot, which the safety distance forbids; above 0.95 the pair would have to fly within 5 %
+# of a frame of each other to leave recovery.
+_OVERLAP_WHY = "0.25-0.5 in the files; above 0.95 neighbours must nearly share a frame"
+Overlap = Range(0, 0.95, "", _OVERLAP_WHY)
 
 
 class RecoveryConfig(_Strict):
@@ -109,9 +159,18 @@ class RecoveryConfig(_Strict):
     distance can rest inside the hysteresis band, and the leader would wait for ever.
     """
 
-    enter_overlap: Annotated[float, Field(ge=0, lt=1)] = 0.35
-    exit_overlap: Annotated[float, Field(gt=0, lt=1)] = 0.5
-    stall_s: Positive | None = None
+    enter_overlap: Overlap = 0.35
+    exit_overlap: Range(0, 0.95, "", _OVERLAP_WHY, open_low=True) = 0.5
+    stall_s: (
+        Range(
+            0,
+            3600,
+            "s",
+            "5 s in the ch. 5 files; an hour is longer than any mission",
+            open_low=True,
+        )
+        | None
+    ) = None
 
     @model_validator(mode="after")
     def _hysteresis(self) -> RecoveryConfig:
@@ -131,7 +190,7 @@ class SafetyConfig(_Strict):
 
 
 class MetricsConfig(_Strict):
-    transient_s: NonNegative = 60.0
+    transient_s: Range(0, 86400, "s", "60 s in the files; no mission lasts a day") = 60.0
 
 
 def check_leader_follower(sc) -> None:

@@ -21,7 +21,7 @@ from mascot.errors import ConfigError
 from mascot.models.dynamics import VelocityLag
 from mascot.planners.trajectories import FigureEight, PathAtSpeed, Trajectory, lawnmower_path
 from mascot.runtime.executor import ExecutorTrace
-from mascot.scenarios.schema import check_run_length
+from mascot.scenarios.schema import MAX_AGENT_STEPS, MAX_STEPS
 from mascot.swarm.altitude import AltitudeMap
 from mascot.swarm.mission import Mission
 from mascot.swarm.sensing import BandwidthSensors
@@ -44,6 +44,11 @@ __all__ = [
 _START_DRAWS = 10_000
 # Neighbour slots of a pruned agent's NMPC (comm.radius_m set): its problem size.
 PRUNED_SLOTS = 8
+# The lawnmower is sampled every 5 cm, with 200 points per rounded corner
+# (`planners.paths.road_path`), and every sample is checked against the area: at most this
+# many samples (50 km of lanes, about 0.3 GB and 8 s to build).
+MAX_PATH_SAMPLES = 1_000_000
+_SAMPLE_M, _CORNER_SAMPLES, _SAMPLE_BYTES = 0.05, 200, 300  # m, samples, B (measured)
 
 
 @dataclass(frozen=True)
@@ -112,9 +117,51 @@ def leader_reference(sc: EtDmpcScenario) -> Trajectory:
 
 
 def mission_steps(sc: EtDmpcScenario) -> int:
-    """Control steps: the leader's reference, then `simulation.settle_s`."""
-    seconds = leader_reference(sc).duration_s + sc.simulation.settle_s
-    return int(np.ceil(seconds / sc.simulation.ts_s - 1e-9))
+    """Control steps (at least one): the leader's reference, then `simulation.settle_s`."""
+    return _steps(sc, leader_reference(sc).duration_s)
+
+
+def _steps(sc: EtDmpcScenario, reference_s: float) -> int:
+    seconds = reference_s + sc.simulation.settle_s
+    return max(1, int(np.ceil(seconds / sc.simulation.ts_s - 1e-9)))
+
+
+def lawnmower_samples(sc: EtDmpcScenario, lane_spacing_m: float) -> tuple[int, float]:
+    """(lanes, samples): an upper bound of the lawnmower's size at `lane_spacing_m` from the
+    area's bounding box, before anything is built (each lane the box's width, one lane change
+    and two rounded corners)."""
+    xmin, ymin, xmax, ymax = sc.area.bounds
+    free = ymax - ymin - 2 * sc.path.margin_m
+    lanes = int(free // lane_spacing_m) + 1 if free >= 0 else 1
+    per_lane = (xmax - xmin + lane_spacing_m) / _SAMPLE_M + 2 * _CORNER_SAMPLES
+    return lanes, lanes * per_lane
+
+
+def check_path_size(sc: EtDmpcScenario) -> None:
+    """ConfigError naming `path.lane_spacing_m` if the lawnmower could have more than
+    MAX_PATH_SAMPLES samples; counted from the area's bounding box before any is made."""
+    p = sc.path
+    if isinstance(p, FigureEightPath):
+        return  # a formula of time, nothing sampled
+    lanes, samples = lawnmower_samples(sc, p.lane_spacing_m)
+    if samples <= MAX_PATH_SAMPLES:
+        return
+    xmin, ymin, xmax, ymax = sc.area.bounds
+    free = ymax - ymin - 2 * p.margin_m
+    hint = "; use a smaller area"
+    most = int(MAX_PATH_SAMPLES // ((xmax - xmin) / _SAMPLE_M + 2 * _CORNER_SAMPLES)) + 1
+    for fewer in range(min(lanes - 1, most), 1, -1):  # the closest lane spacing that fits
+        spacing = float(f"{free / (fewer - 1) * 1.001:.3g}")
+        if lawnmower_samples(sc, spacing)[1] <= MAX_PATH_SAMPLES:
+            hint = f" (path.lane_spacing_m >= {spacing:g} m here)"
+            break
+    raise ConfigError(
+        f"path.lane_spacing_m: a lawnmower of {lanes:,} lanes {p.lane_spacing_m:g} m apart over "
+        f"a {xmax - xmin:g} x {ymax - ymin:g} m area is up to "
+        f"{samples * _SAMPLE_M / 1e3:,.0f} km of path, {samples:.2g} samples at "
+        f"{_SAMPLE_M * 100:g} cm (about {samples * _SAMPLE_BYTES / 1e9:.2g} GB to build and "
+        f"check); at most {MAX_PATH_SAMPLES:,} samples{hint}"
+    )
 
 
 def initial_states(sc: EtDmpcScenario) -> np.ndarray:
@@ -146,16 +193,27 @@ def initial_states(sc: EtDmpcScenario) -> np.ndarray:
 
 
 def check_scenario(sc: EtDmpcScenario) -> None:
-    """Every check before the run: run length, a feasible start, the backend's install."""
-    seconds = mission_steps(sc) * sc.simulation.ts_s
-    try:
-        check_run_length(seconds, sc.simulation.ts_s, sc.swarm.n_agents)
-    except ValueError:
+    """Every check before the run: the path's size, run length, a feasible start, the
+    backend's install."""
+    check_path_size(sc)
+    ts, settle = sc.simulation.ts_s, sc.simulation.settle_s
+    reference_s = leader_reference(sc).duration_s
+    steps, n = _steps(sc, reference_s), sc.swarm.n_agents
+    limit = int(min(MAX_STEPS, MAX_AGENT_STEPS // n))
+    if steps > limit:
+        fig = isinstance(sc.path, FigureEightPath)
+        key = (
+            "simulation.settle_s"
+            if settle > reference_s
+            else ("path.laps" if fig else "path.speed_mps")
+        )
         raise ConfigError(
-            f"simulation.settle_s: the run would last {seconds:.3g} s (the leader's reference "
-            f"plus settle_s) of {sc.swarm.n_agents} agents at {sc.simulation.ts_s:g} s steps, "
-            "more than a run's trace may hold; shorten the path or settle_s"
-        ) from None
+            f"{key}: the run would last {steps * ts:.3g} s (the leader's reference "
+            f"{reference_s:.3g} s plus simulation.settle_s = {settle:g} s), {steps:.3g} steps "
+            f"of {n} agents at simulation.ts_s = {ts:g} s; a run keeps its trace in memory "
+            f"and may have at most {limit:,} steps here ({limit * ts:,.0f} s): shorten the "
+            "path or settle_s"
+        )
     initial_states(sc)
     require_backend(sc.nmpc.backend)
 

@@ -11,10 +11,12 @@ from dataclasses import replace
 
 import numpy as np
 
+from mascot.errors import ConfigError
 from mascot.models.dynamics import DoubleIntegrator
 from mascot.planners.grid_formation import GridLayout
 from mascot.planners.rendezvous import assign_cells, random_start
 from mascot.runtime.executor import ExecutorTrace
+from mascot.scenarios.schema import MAX_AGENT_STEPS, MAX_STEPS
 from mascot.swarm.mission import Mission
 from mascot.swarm.sensing import BandwidthSensors
 from mascot.swarm.world import (
@@ -34,14 +36,33 @@ __all__ = ["build_grid_mission", "check_grid", "grid_plan", "grid_result"]
 
 def check_grid(sc: SwarmGridScenario) -> None:
     """Every check beyond the schema: the path lies in the area, a random start can be drawn
-    in its box, and the grid's agents start at least 2 r_safe apart (a random start keeps its
-    own separation, checked by the schema)."""
+    in its box, the grid's agents start at least 2 r_safe apart (a random start keeps its
+    own separation, checked by the schema), and the rendezvous fits the trace's steps."""
     plan = grid_plan(sc)  # draws the random start, refused if it cannot be
     if sc.grid.start == "grid":
         check_start_separation(
             plan.grid_at_start(), 2 * sc.grid.r_safe_m, "grid.gamma_m",
             "lower it or start higher (grid.initial_altitude_m)",
         )  # fmt: skip
+    else:
+        _check_rendezvous_length(sc, plan)
+
+
+def _check_rendezvous_length(sc: SwarmGridScenario, plan: GridPlan) -> None:
+    """ConfigError naming `grid.rendezvous_speed_mps` if the rendezvous' step budget on top of
+    the mission's steps would not fit the trace caps (`check_run_length`'s, for the swarm)."""
+    rendezvous = plan.rendezvous()
+    lines, budget, n = rendezvous.lines, rendezvous.budget_steps, plan.layout.n_agents
+    limit = min(MAX_STEPS, MAX_AGENT_STEPS / n)
+    if budget + plan.mission_steps > limit:
+        raise ConfigError(
+            f"grid.rendezvous_speed_mps: the rendezvous may take {budget:,} steps "
+            f"({lines.duration_s:.3g} s along its longest line at {plan.rendezvous_speed:g} m/s "
+            f"plus {plan.rendezvous_settle_s:g} s to settle) on top of the mission's "
+            f"{plan.mission_steps} steps; a run keeps its trace in memory and may have at most "
+            f"{limit:,.0f} steps of {n} agents here: raise it, or shrink grid.start_box_m or "
+            f"simulation.max_time_s"
+        )
 
 
 def grid_plan(sc: SwarmGridScenario) -> GridPlan:

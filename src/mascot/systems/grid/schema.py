@@ -13,9 +13,8 @@ from pydantic import Field, field_validator, model_validator
 
 from mascot.planners.grid_formation import check_admissible
 from mascot.scenarios.schema import (
-    NonNegative,
     OutputConfig,
-    Positive,
+    Range,
     ScenarioBase,
     _Strict,
     check_run_length,
@@ -29,6 +28,7 @@ from mascot.swarm.schema import (
     PathConfig,
     PlantConfig,
     SinePath,
+    check_bandwidth_nodes,
     check_sample_time,
 )
 
@@ -41,29 +41,48 @@ THREE_BY_THREE = [(i, j) for i in (0, 1, -1) for j in (0, 1, -1)]
 DEFAULT_PATH_SPEED_MPS = 0.3  # see docs/thesis-notes.md: the pursuit lag must stay below gamma
 
 
+# The physical ranges (docs/scenarios.md states each beside its key).
+Speed = Range(0.01, 20, "m/s", "1 cm/s up to a multirotor's 20 m/s; Sec. 7.4: M = 1 m/s")
+_GAINS = "Sec. 7.3: any gain greater than 0 is stable; Sec. 7.4 sets 5"
+# A cell's row or column: an admissible grid of at most MAX_GRID_CELLS cells reaches no further.
+CellIndex = Range(
+    -(MAX_GRID_CELLS - 1),
+    MAX_GRID_CELLS - 1,
+    "",
+    f"a grid of at most {MAX_GRID_CELLS} cells reaches no further from the leader",
+    integer=True,
+)
+
+
 class GridSimulation(_Strict):
-    ts_s: Positive = 0.01
-    max_time_s: Positive = 600.0
+    ts_s: Range(0, 10, "s", "a control period; Sec. 7.4 runs at 100 Hz", open_low=True) = 0.01
+    max_time_s: Range(
+        0, 1e6, "s", "up to 11.6 days; a run's trace caps its steps further", open_low=True
+    ) = 600.0
 
 
 class GridConfig(_Strict):
     """The formation (Definition 1), the controller (7.27) and how the swarm gets into it."""
 
-    cells: Annotated[list[tuple[int, int]], Field(min_length=1, max_length=MAX_GRID_CELLS)] = (
-        THREE_BY_THREE
-    )
-    kp: Positive = 5.0
-    kd: Positive = 5.0
-    m_mps: Positive = 1.0
-    gamma_m: NonNegative = 2.0
+    cells: Annotated[
+        list[tuple[CellIndex, CellIndex]], Field(min_length=1, max_length=MAX_GRID_CELLS)
+    ] = THREE_BY_THREE
+    kp: Range(0.01, 100, "1/s^2", _GAINS) = 5.0
+    kd: Range(0.01, 100, "1/s", _GAINS) = 5.0
+    m_mps: Speed = 1.0
+    gamma_m: Range(0, 1e4, "m", "narrower than a footprint; Sec. 7.4: 2 m") = 2.0
     corner_rule: Literal["blend", "thesis"] = "blend"
-    initial_altitude_m: Positive = 6.0
-    r_safe_m: Positive = 2.0
+    initial_altitude_m: Range(
+        0, 1000, "m", "a drone flies below 1 km; Sec. 7.4: 6 m", open_low=True
+    ) = 6.0
+    r_safe_m: Range(0.01, 100, "m", "a 1 cm to 100 m safety radius; Sec. 7.4: 2 m") = 2.0
     start: Literal["grid", "random"] = "grid"
-    start_box_m: Positive = 60.0
-    start_min_separation_m: Positive = 6.0
-    rendezvous_speed_mps: Positive = 0.5
-    rendezvous_tolerance_m: Positive = 0.1
+    start_box_m: Range(0, 1e4, "m", "agents scattered over up to 10 km", open_low=True) = 60.0
+    start_min_separation_m: Range(
+        0, 1e4, "m", "agents up to 10 km apart, as the box allows", open_low=True
+    ) = 6.0
+    rendezvous_speed_mps: Speed = 0.5
+    rendezvous_tolerance_m: Range(0.001, 100, "m", "1 mm to 100 m (and per second)") = 0.1
 
     @field_validator("cells")
     @classmethod
@@ -88,7 +107,7 @@ class GridConfig(_Strict):
 
 
 class GridMetricsConfig(_Strict):
-    sample_s: Positive = 0.1
+    sample_s: Range(0, 1e6, "s", "no longer than simulation.max_time_s", open_low=True) = 0.1
 
 
 class SwarmGridScenario(ScenarioBase):
@@ -129,9 +148,16 @@ class SwarmGridScenario(ScenarioBase):
             )
         check_sample_time(self.simulation.ts_s, g.m_mps, 2 * g.r_safe_m, "grid.m_mps")
         check_run_length(self.simulation.max_time_s, self.simulation.ts_s, len(g.cells))
+        check_bandwidth_nodes(self.area, self.bandwidth)
         if self.metrics.sample_s < self.simulation.ts_s:
             raise ValueError(
                 f"metrics.sample_s: must be >= simulation.ts_s ({self.simulation.ts_s}), "
                 f"got {self.metrics.sample_s}"
+            )
+        if self.metrics.sample_s > self.simulation.max_time_s:
+            raise ValueError(
+                f"metrics.sample_s: must be <= simulation.max_time_s "
+                f"({self.simulation.max_time_s:g} s): the mission is sampled at least at its "
+                f"start and end, got {self.metrics.sample_s:g}"
             )
         return self

@@ -40,6 +40,7 @@ from mascot.systems.microgrid.result import MicrogridResult, to_record
 from mascot.systems.microgrid.schema import MicrogridScenario
 
 __all__ = [
+    "MAX_PROFILE_A",
     "build_profiles",
     "check_microgrid",
     "converter_setup",
@@ -47,8 +48,12 @@ __all__ = [
     "run_microgrid",
 ]
 
-# Chunk of a converter-level run between two progress updates, s of simulated time.
+# Chunk of a converter-level run between two progress updates, s of simulated time, and at
+# most this many samples (each chunk draws its sensor noise and its records at once).
 _CHUNK_S = 600.0
+_CHUNK_SAMPLES = 600_000
+# A, largest load current a profile file may ask for (ten times the largest rating allowed).
+MAX_PROFILE_A = 1e5
 # Battery references are kept this far inside the converter's reachable current range, so the
 # PI loop is not asked for a current it can only reach in saturation.
 _RANGE_MARGIN = 0.95
@@ -59,7 +64,7 @@ def _csv_profiles(sc: MicrogridScenario) -> DayProfiles:
     if not path:
         raise ConfigError("profiles.file: a CSV path is required when profiles.source = 'file'")
     try:
-        return load_profile_csv(
+        prof = load_profile_csv(
             Path(path), res_max_a=dict(zip(src.names, src.max_current_a, strict=True))
         )
     except ConfigError as err:  # about the file's content: name the key, then the file
@@ -68,6 +73,14 @@ def _csv_profiles(sc: MicrogridScenario) -> DayProfiles:
             detail = detail.removeprefix(prefix)
         detail = detail.removeprefix("profiles.")
         raise ConfigError(f"profiles.file: {path}: {detail}") from None
+    peak = float(np.max(prof.demand_knots_a))
+    if peak > MAX_PROFILE_A:  # the sources are bounded by their ratings already
+        at = float(prof.knots_s[int(np.argmax(prof.demand_knots_a))])
+        raise ConfigError(
+            f"profiles.file: {path}: column demand_a reaches {peak:g} A at time_s = {at:g}; a "
+            f"load of at most {MAX_PROFILE_A:g} A (100 kA) is allowed"
+        )
+    return prof
 
 
 def build_profiles(sc: MicrogridScenario) -> DayProfiles:
@@ -288,7 +301,7 @@ def _run_converter(
     )
     hist = np.zeros(ERROR_HISTOGRAM[1] * ERROR_HISTOGRAM[2] + 2, dtype=np.int64)
     steps = sc.steps()
-    chunk = max(1, int(round(_CHUNK_S / sim.dt_s)))
+    chunk = max(1, min(int(round(_CHUNK_S / sim.dt_s)), _CHUNK_SAMPLES))
     records, totals = [], []
     for k0 in range(0, steps, chunk):
         k1 = min(k0 + chunk, steps)

@@ -32,12 +32,15 @@ from mascot.communication.graphs import (
     ring_graph,
 )
 from mascot.models.sensors import SensorParams
-from mascot.scenarios.schema import NonNegative, Positive, ScenarioBase, _Strict
+from mascot.scenarios.schema import Range, ScenarioBase, _Strict
 
 __all__ = [
     "EXACT_TAU_S",
     "EXACT_WINDOW_S",
+    "MAX_BATTERIES",
+    "MAX_CONVERTER_SAMPLES",
     "MAX_DURATION_S",
+    "MAX_SOURCES",
     "MAX_TRACE_BYTES",
     "SENSOR_TAU_SAMPLES",
     "SENSOR_WINDOW_FRACTION",
@@ -45,12 +48,31 @@ __all__ = [
     "MicrogridScenario",
 ]
 
-Fraction = Annotated[float, Field(ge=0, le=1)]
-
 #: s, longest run: one year (the real-day profiles cover one typical year).
 MAX_DURATION_S = 365 * 86400.0
 #: bytes, largest trace a run may hold in memory (see `MicrogridScenario.trace_bytes`).
 MAX_TRACE_BYTES = 2 * 1024**3
+#: Most current-loop samples a converter-plant run may take: 11.6 days at Ts = 1 ms, about
+#: 1.5 h of computing at the loop's ~2e5 samples/s (the full day at 1 ms is 8.64e7).
+MAX_CONVERTER_SAMPLES = 1_000_000_000
+#: Most batteries and RES units of one grid: the dispatch is O(N^2) per step and the graph an
+#: N x N matrix (the thesis has N = 5, M = 3).
+MAX_BATTERIES = 100
+MAX_SOURCES = 100
+
+# The physical ranges (docs/scenarios.md states each beside its key).
+Step = Range(1e-6, 3600, "s", "from a 1 MHz current loop to an hourly dispatch; Example 1: 1 s")
+Current = Range(1e-3, 1e4, "A", "1 mA to 10 kA, 480 kW at 48 V; Table 8.1: 5-10 A")
+Capacity = Range(1e-3, 1e6, "Ah", "1 mAh to 1 MAh, 48 MWh at 48 V; Example 1: 50-250 Ah")
+Soc = Range(0, 1, "", "a state of charge is a fraction")
+Window = Range(1e-6, 3600, "s", "from 1 us to an hour, and shorter than dT; auto: 1 ms")
+BatteryIndex = Range(
+    0, MAX_BATTERIES - 1, "", f"a battery index, at most {MAX_BATTERIES} batteries", integer=True
+)
+Gain = Range(1e-6, 1, "", "g of (8.3); (8.4) asks g <= 1/D_max <= 1, and g cancels out")
+Tau = Range(1e-6, 86400, "s", "from one fast current-loop sample to a day; auto: 5 s")
+Noise = Range(0, 1e4, "A", "up to 10 kA, the largest current here")
+
 #: g of Example 1; `consensus.gain = "auto"` uses it when (8.4) admits it.
 THESIS_GAIN = 0.2
 #: s, `grid.signalling_window_s = "auto"` with exact readings (the estimate is exact; the
@@ -68,19 +90,28 @@ SENSOR_TAU_SAMPLES = 50
 
 
 def _auto_or(value, handler: ValidatorFunctionWrapHandler, key: str, allowed: str):
-    """Validate a value-or-"auto" key with one message (not one per member of the union)."""
+    """Validate a value-or-"auto" key with one message (not one per member of the union): a
+    number out of its range gets the range's own message, anything else `allowed`."""
     try:
         return handler(value)
-    except ValidationError:
+    except ValidationError as err:
+        if isinstance(value, int | float) and not isinstance(value, bool):
+            ranged = [e["msg"] for e in err.errors() if e["type"] == "value_error"]
+            if ranged:
+                msg = ranged[0].removeprefix("Value error, ")
+                raise ValueError(f'{key}: {msg} or "auto" (got {value!r})') from None
         shown = json.dumps(value) if isinstance(value, bool | int | float | str) else repr(value)
         raise ValueError(f"{key}: must be {allowed}, got {shown}") from None
 
 
 class MicrogridSimulation(_Strict):
     plant: Literal["ideal", "converter"] = "ideal"
-    dt_s: Positive = 1.0
-    duration_s: Annotated[float, Field(gt=0, le=MAX_DURATION_S)] = 86400.0
-    record_every: Annotated[int, Field(ge=1)] = 1
+    dt_s: Step = 1.0
+    duration_s: Range(
+        0, MAX_DURATION_S, "s", "one year = 31536000 s; the real days cover a typical year",
+        open_low=True,
+    ) = 86400.0  # fmt: skip
+    record_every: Range(1, 1e9, "samples", "keep one sample in up to a billion", integer=True) = 1
 
     @model_validator(mode="after")
     def _at_least_one_step(self) -> MicrogridSimulation:
@@ -93,9 +124,13 @@ class MicrogridSimulation(_Strict):
 
 
 class Batteries(_Strict):
-    capacity_ah: Annotated[list[Positive], Field(min_length=1)] = [50.0, 100.0, 150.0, 200.0, 250.0]
-    soc0: Annotated[list[Fraction], Field(min_length=1)] = [0.9, 0.5, 0.7, 0.8, 0.6]
-    max_current_a: Positive | None = None
+    capacity_ah: Annotated[list[Capacity], Field(min_length=1, max_length=MAX_BATTERIES)] = [
+        50.0, 100.0, 150.0, 200.0, 250.0,
+    ]  # fmt: skip
+    soc0: Annotated[list[Soc], Field(min_length=1, max_length=MAX_BATTERIES)] = [
+        0.9, 0.5, 0.7, 0.8, 0.6,
+    ]  # fmt: skip
+    max_current_a: Current | None = None
 
     @model_validator(mode="after")
     def _lengths(self) -> Batteries:
@@ -108,8 +143,12 @@ class Batteries(_Strict):
 
 
 class Sources(_Strict):
-    names: Annotated[list[str], Field(min_length=1)] = ["pv1", "pv2", "wind"]
-    max_current_a: Annotated[list[Positive], Field(min_length=1)] = [10.0, 10.0, 5.0]
+    names: Annotated[list[str], Field(min_length=1, max_length=MAX_SOURCES)] = [
+        "pv1", "pv2", "wind",
+    ]  # fmt: skip
+    max_current_a: Annotated[list[Current], Field(min_length=1, max_length=MAX_SOURCES)] = [
+        10.0, 10.0, 5.0,
+    ]  # fmt: skip
 
     @model_validator(mode="after")
     def _lengths(self) -> Sources:
@@ -122,10 +161,12 @@ class Sources(_Strict):
 
 
 class Grid(_Strict):
-    v_nom_v: Positive = 48.0
-    c_bus_f: Positive = 0.02
-    signalling_window_s: Positive | Literal["auto"] = "auto"
-    mode1_tolerance_a: NonNegative = 1e-3
+    v_nom_v: Range(1, 1500, "V", "a low-voltage DC bus, 12-1500 V; Table 8.1: 48 V") = 48.0
+    c_bus_f: Range(
+        1e-5, 100, "F", "10 uF of converter capacitors to a 100 F bank; Table 8.1: 20 mF"
+    ) = 0.02
+    signalling_window_s: Window | Literal["auto"] = "auto"
+    mode1_tolerance_a: Range(0, 100, "A", "a dead band of at most 100 A") = 1e-3
     batteries: Batteries = Batteries()
     sources: Sources = Sources()
 
@@ -137,10 +178,10 @@ class Grid(_Strict):
 
 class Consensus(_Strict):
     graph: Literal["complete", "ring", "line", "custom"] = "complete"
-    edges: list[tuple[int, int]] = []
-    gain: Positive | Literal["auto"] = "auto"
-    equal_tolerance: NonNegative = 1e-4
-    consensus_tolerance: Positive = 0.01
+    edges: Annotated[list[tuple[BatteryIndex, BatteryIndex]], Field(max_length=10_000)] = []
+    gain: Gain | Literal["auto"] = "auto"
+    equal_tolerance: Range(0, 1, "", "a difference of states of charge") = 1e-4
+    consensus_tolerance: Range(0, 1, "", "a spread of states of charge", open_low=True) = 0.01
 
     @field_validator("gain", mode="wrap")
     @classmethod
@@ -150,8 +191,8 @@ class Consensus(_Strict):
 
 class Profiles(_Strict):
     source: Literal["real", "synthetic", "surplus", "file"] = "real"
-    day_of_year: Annotated[int, Field(ge=1, le=365)] = 172
-    demand_peak_a: Positive = 22.0
+    day_of_year: Range(1, 365, "", "a day of the typical year", integer=True) = 172
+    demand_peak_a: Current = 22.0
     file: str = ""
 
     @field_validator("file")
@@ -167,7 +208,7 @@ class Profiles(_Strict):
 
 class VoltageRegulation(_Strict):
     enabled: bool | Literal["auto"] = "auto"
-    tau_s: Positive | Literal["auto"] = "auto"
+    tau_s: Tau | Literal["auto"] = "auto"
 
     @field_validator("enabled", mode="wrap")
     @classmethod
@@ -182,9 +223,11 @@ class VoltageRegulation(_Strict):
 
 class Converter(_Strict):
     filter: Literal["fast", "slow"] = "fast"
-    gain_a: Positive | None = None
-    kp: NonNegative = 0.001
-    ki: NonNegative = 40.0
+    gain_a: (
+        Range(1e-3, 1e4, "A/unit duty", "1 mA to 10 kA per unit duty; the fast filter's 25") | None
+    ) = None
+    kp: Range(0, 100, "1/A", "Example 3: 0.001; at 100, 10 mA of error saturates the duty") = 0.001
+    ki: Range(0, 1e6, "1/(A s)", "Example 3: 40; at 1e6, 1 uAs of error saturates the duty") = 40.0
     sign_interlock: bool = True
 
 
@@ -192,13 +235,13 @@ class Sensors(_Strict):
     """What the controller reads of the bus voltage and the currents (`mascot.models.sensors`)."""
 
     enabled: bool = False
-    bits: Annotated[int, Field(ge=1, le=24)] = 12
-    voltage_full_scale_v: Positive = 60.0
-    voltage_noise_v: NonNegative = 0.005
-    voltage_offset_v: NonNegative = 0.03
-    current_full_scale_a: Positive = 25.0
-    current_noise_a: NonNegative = 0.01
-    current_offset_a: NonNegative = 0.02
+    bits: Range(1, 24, "bits", "a 24-bit ADC is the finest there is", integer=True) = 12
+    voltage_full_scale_v: Range(1, 3000, "V", "above the bus voltage, twice 1500 V at most") = 60.0
+    voltage_noise_v: Range(0, 100, "V", "a standard deviation up to 100 V") = 0.005
+    voltage_offset_v: Range(0, 100, "V", "a standard deviation up to 100 V") = 0.03
+    current_full_scale_a: Range(1e-3, 1e5, "A", "1 mA to 100 kA") = 25.0
+    current_noise_a: Noise = 0.01
+    current_offset_a: Noise = 0.02
 
     def params(self) -> SensorParams:
         """The sensor model of this section."""
@@ -244,7 +287,8 @@ class MicrogridScenario(ScenarioBase):
         "auto" enables it exactly when the sensors are on (their offsets would otherwise
         ramp the bus without bound) and picks tau = 5 s with exact readings; with sensors
         dT - window on the ideal plant (the deviation read at the window's end is gone at
-        the step's end: deadbeat) and 50 Ts on the converter plant.
+        the step's end: deadbeat) and 50 Ts on the converter plant. With exact readings and a
+        step so long that 5 s would be faster than that (dT > 5 s), it takes that instead.
         """
         reg = self.voltage_regulation
         on = self.sensors.enabled if reg.enabled == "auto" else reg.enabled
@@ -252,11 +296,13 @@ class MicrogridScenario(ScenarioBase):
             return None
         if reg.tau_s != "auto":
             return float(reg.tau_s)
-        if not self.sensors.enabled:
-            return EXACT_TAU_S
         if self.simulation.plant == "ideal":
-            return self.simulation.dt_s - self.signalling_window_s()
-        return SENSOR_TAU_SAMPLES * self.simulation.dt_s
+            deadbeat = self.simulation.dt_s - self.signalling_window_s()
+        else:
+            deadbeat = SENSOR_TAU_SAMPLES * self.simulation.dt_s
+        if not self.sensors.enabled:  # 5 s, unless the step is so long that 5 s is unstable
+            return max(EXACT_TAU_S, deadbeat)
+        return deadbeat
 
     def _d_max(self) -> float:
         n = len(self.grid.batteries.capacity_ah)
@@ -321,6 +367,46 @@ class MicrogridScenario(ScenarioBase):
                 f"simulation.duration_s: {sim.duration_s:g} s at simulation.dt_s = {sim.dt_s:g} s "
                 f"would keep a {size / 1024**3:.3g} GiB trace in memory; at most "
                 f"{MAX_TRACE_BYTES / 1024**3:g} GiB is allowed: shorten it or raise {fix}"
+            )
+        return self
+
+    @model_validator(mode="after")
+    def _samples_fit(self) -> MicrogridScenario:
+        sim = self.simulation
+        if sim.plant == "converter" and self.steps() > MAX_CONVERTER_SAMPLES:
+            raise ValueError(
+                f"simulation.duration_s: {sim.duration_s:g} s at simulation.dt_s = {sim.dt_s:g} s "
+                f"is {self.steps():.3g} current-loop samples; at most {MAX_CONVERTER_SAMPLES:.0e} "
+                f"(about 1.5 h of computing; duration_s <= {MAX_CONVERTER_SAMPLES * sim.dt_s:g} s "
+                "here)"
+            )
+        return self
+
+    @model_validator(mode="after")
+    def _voltage_loop_stable(self) -> MicrogridScenario:
+        """The voltage loop corrects a = (dT - window) / tau of the bus deviation each step of
+        the ideal plant (unstable for a >= 2), and Ts / tau each sample of the converter
+        plant, through a current loop that takes a few samples (limit cycles for tau < 1.5 Ts):
+        both refused before they blow the bus up."""
+        tau = self.voltage_tau_s()
+        if tau is None:
+            return self
+        sim = self.simulation
+        auto = " (auto)" if self.voltage_regulation.tau_s == "auto" else ""
+        if sim.plant == "ideal":
+            least = (sim.dt_s - self.signalling_window_s()) / 2
+            if tau <= least:
+                raise ValueError(
+                    f"voltage_regulation.tau_s: must be > (simulation.dt_s - signalling window) "
+                    f"/ 2 = {least:g} s on the ideal plant, got {tau:g} s{auto}: the loop "
+                    f"corrects (dT - window) / tau of the bus deviation each step, and from 2 on "
+                    f"the deviation grows"
+                )
+        elif tau < 2 * sim.dt_s:
+            raise ValueError(
+                f"voltage_regulation.tau_s: must be >= 2 simulation.dt_s = {2 * sim.dt_s:g} s on "
+                f"the converter plant, got {tau:g} s{auto}: the voltage loop acts through the "
+                f"current loops, which take a few samples; faster, the bus rings for ever"
             )
         return self
 

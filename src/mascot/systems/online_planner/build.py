@@ -18,7 +18,7 @@ from mascot.swarm.world import check_start_separation
 from mascot.systems.online_planner.baseline import baseline_plan, build_baseline_mission
 from mascot.systems.online_planner.reference import PlannerReference
 from mascot.systems.online_planner.result import CoverageResult, planner_fields
-from mascot.systems.online_planner.schema import OnlineCoverageScenario
+from mascot.systems.online_planner.schema import OnlineCoverageScenario, raster_margin_m
 
 __all__ = ["build_coverage_mission", "check_scenario", "initial_positions", "planner_area"]
 
@@ -100,8 +100,8 @@ def build_coverage_mission(sc: OnlineCoverageScenario) -> Mission:
         dx_max=pl.dx_max_m, dy_max=pl.dy_max_m, l_thr=pl.l_thr_pct, h_thr=pl.h_thr_pct,
         gamma=pl.gamma, rho=pl.rho, safedist=pl.safedist_m, turn_end=pl.turn_end,
     )  # fmt: skip
-    reach = sc.altitude.z_max_m * tan_half  # the raster holds every footprint near the area
-    grid = CoverageGrid(area.polygon, cell_m=pl.cell_m, margin_m=2 * reach)
+    # The raster holds every footprint near the area (its size checked by `check_raster`).
+    grid = CoverageGrid(area.polygon, cell_m=pl.cell_m, margin_m=raster_margin_m(sc))
     reference = PlannerReference(
         OnlineCoveragePlanner(area, settings, grid), tan_half=tan_half, n_p=sc.nmpc.np
     )

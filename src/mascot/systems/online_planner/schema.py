@@ -3,11 +3,13 @@ convex target area (docs/scenarios.md)."""
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+import math
+from typing import Annotated, Any, Literal
 
-from pydantic import Field, model_validator
+import numpy as np
+from pydantic import BaseModel, Field, model_validator
 
-from mascot.scenarios.schema import NonNegative, OutputConfig, Positive, ScenarioBase, _Strict
+from mascot.scenarios.schema import OutputConfig, Range, ScenarioBase, _Strict
 from mascot.swarm.leader_follower.schema import (
     FollowerRecoveryWeights,
     FollowerTrackingWeights,
@@ -29,37 +31,70 @@ from mascot.swarm.schema import (
     PlantConfig,
     SimulationConfig,
     SwarmConfig,
+    check_bandwidth_nodes,
 )
 
-__all__ = ["OnlineCoverageScenario", "OnlineNmpcConfig", "PlannerConfig", "Weights51"]
+__all__ = [
+    "BASELINE_BYTES_PER_CELL",
+    "MAX_BASELINE_CELLS",
+    "MAX_RASTER_CELLS",
+    "RASTER_BYTES_PER_CELL",
+    "OnlineCoverageScenario",
+    "OnlineNmpcConfig",
+    "PlannerConfig",
+    "Weights51",
+    "check_raster",
+    "raster_margin_m",
+]
+
+# The coverage raster (`metrics.coverage_grid.CoverageGrid`) holds an int64 stamp per cell and
+# the planner five bool masks over it (inside, above, left, right, bottom): 13 B a cell; the
+# metrics recount the flown trace on a second raster of the same cells. At most this many cells
+# (520 MB), one order finer than the shipped 0.25 m cells on the 100 x 60 m rectangle.
+MAX_RASTER_CELLS = 40_000_000
+RASTER_BYTES_PER_CELL = 13
+# The boustrophedon baseline's plan samples the bandwidth field at every cell centre of its
+# raster (float64 coordinates and samples: about 48 B a cell, measured), so fewer cells (480 MB).
+MAX_BASELINE_CELLS = 10_000_000
+BASELINE_BYTES_PER_CELL = 48
+
+
+def _same(model: type[BaseModel], name: str) -> Any:
+    """The type of `model`'s field `name` with its range, for a subclass that changes only the
+    default (the ranges stay those of the section it specialises)."""
+    field = model.model_fields[name]
+    extra = (
+        {} if field.json_schema_extra is None else {"json_schema_extra": field.json_schema_extra}
+    )
+    return Annotated[(field.annotation, *field.metadata, Field(**extra))]
 
 
 class LeaderTracking51(LeaderTrackingWeights):
     """J_1,T with Table 5.1's values (consistent as printed, DESIGN.md)."""
 
-    w_p: NonNegative = 15.0
-    w_z: NonNegative = 2.0
+    w_p: _same(LeaderTrackingWeights, "w_p") = 15.0
+    w_z: _same(LeaderTrackingWeights, "w_z") = 2.0
 
 
 class FollowerTracking51(FollowerTrackingWeights):
     """J_i,T, Table 5.1."""
 
-    w_l: NonNegative = 1.5
-    w_z: NonNegative = 3.0
+    w_l: _same(FollowerTrackingWeights, "w_l") = 1.5
+    w_z: _same(FollowerTrackingWeights, "w_z") = 3.0
 
 
 class LeaderRecovery51(LeaderRecoveryWeights):
     """J_1,S, Table 5.1."""
 
-    w_z: NonNegative = 2.0
+    w_z: _same(LeaderRecoveryWeights, "w_z") = 2.0
 
 
 class FollowerRecovery51(FollowerRecoveryWeights):
     """J_i,S, Table 5.1."""
 
-    w_l: NonNegative = 3.0
-    w_z: NonNegative = 3.0
-    w_f: NonNegative = 1.0
+    w_l: _same(FollowerRecoveryWeights, "w_l") = 3.0
+    w_z: _same(FollowerRecoveryWeights, "w_z") = 3.0
+    w_f: _same(FollowerRecoveryWeights, "w_f") = 1.0
 
 
 class Weights51(WeightsConfig):
@@ -76,8 +111,13 @@ class OnlineNmpcConfig(NmpcConfig):
     """The ch. 4 NMPC without the Delta u constraint (Sec. 5.2: "the constraint regarding the
     changes of the control input has been omitted"); weights of Table 5.1."""
 
-    du_max_mps: Positive | None = None  # None: no (4.7) constraint, as in the thesis
+    du_max_mps: _same(NmpcConfig, "du_max_mps") | None = None  # None: no (4.7), as in the thesis
     weights: Weights51 = Weights51()
+
+
+# The reference's largest step per sample (Algorithm 1, line 1): 0.1 m in Sec. 5.6, i.e. 1 m/s
+# at T_s = 0.1 s.
+Step = Range(0, 2, "m per sample", "Sec. 5.6 uses 0.1 m; 2 m is 20 m/s at 10 Hz", open_low=True)
 
 
 class PlannerConfig(_Strict):
@@ -85,15 +125,28 @@ class PlannerConfig(_Strict):
     `kind = "boustrophedon"` flies the fixed-altitude lawnmower baseline instead."""
 
     kind: Literal["online", "boustrophedon"] = "online"
-    dx_max_m: Positive = 0.1  # maximum reference step along x per sample
-    dy_max_m: Positive = 0.1  # and along y
-    l_thr_pct: Annotated[float, Field(ge=0, lt=100)] = 20.0  # L_thr, overlap percent
-    h_thr_pct: Annotated[float, Field(gt=0, le=100)] = 60.0  # H_thr
-    gamma: Positive = 15.0  # turning steps per metre of union-shape height, Eq. (5.6)
-    rho: NonNegative = 6.0  # extra turning steps for sloped borders, Eq. (5.6)
-    safedist_m: float = 0.0  # turn when safedist (Fig. 5.5.1) is at most this
+    dx_max_m: Step = 0.1  # maximum reference step along x per sample
+    dy_max_m: Step = 0.1  # and along y
+    l_thr_pct: Range(0, 100, "%", "an overlap percentage; Sec. 5.6 uses 20") = 20.0  # L_thr
+    h_thr_pct: Range(0, 100, "%", "an overlap percentage; Sec. 5.6 uses 60", open_low=True) = 60.0
+    # Eq. (5.6): a turn lasts ceil(gamma V + rho / |sigma|) steps.
+    gamma: Range(
+        0,
+        1000,
+        "steps per m",
+        "Sec. 5.6 uses 15; at 1000 a turn outlasts any mission",
+        open_low=True,
+    ) = 15.0
+    rho: Range(0, 1000, "steps", "Sec. 5.6 uses 6; at 1000 a turn outlasts any mission") = 6.0
+    # Turn when safedist (Fig. 5.5.1), the union shape's distance to the border, is at most this.
+    safedist_m: Range(-100, 100, "m", "Sec. 5.6 uses 0; a distance to the border within 100 m") = (
+        0.0
+    )
     turn_end: Literal["overlap", "steps"] = "overlap"
-    cell_m: Annotated[float, Field(gt=0, le=5)] = 0.25  # coverage raster's cell side
+    # The coverage raster's cell side; the raster's size is checked by `check_raster`.
+    cell_m: Range(
+        0.01, 5, "m", "0.25 m in the files; a 1 cm cell already resolves a footprint to 1e-3"
+    ) = 0.25
 
     @model_validator(mode="after")
     def _thresholds(self) -> PlannerConfig:
@@ -106,25 +159,25 @@ class PlannerConfig(_Strict):
 
 
 class Simulation5(SimulationConfig):
-    max_time_s: Positive = 1200.0  # missions of several hundred seconds
+    max_time_s: _same(SimulationConfig, "max_time_s") = 1200.0  # missions of some 100 s
 
 
 class Area5(AreaConfig):
     """The rectangle shorthand's ch. 5 default: 100 x 60 m (the thesis gives no size)."""
 
-    width_m: Positive = 100.0
-    height_m: Positive = 60.0
+    width_m: _same(AreaConfig, "width_m") = 100.0
+    height_m: _same(AreaConfig, "height_m") = 60.0
 
 
 class Altitude5(AltitudeConfig):
     """Sec. 5.6: z in [6, 15] m."""
 
-    z_min_m: Positive = 6.0
-    z_max_m: Positive = 15.0
+    z_min_m: _same(AltitudeConfig, "z_min_m") = 6.0
+    z_max_m: _same(AltitudeConfig, "z_max_m") = 15.0
 
 
 class Swarm5(SwarmConfig):
-    n_agents: Annotated[int, Field(ge=2, le=20)] = 3
+    n_agents: _same(SwarmConfig, "n_agents") = 3
 
 
 class Recovery5(RecoveryConfig):
@@ -133,9 +186,9 @@ class Recovery5(RecoveryConfig):
     (0.33 at 8 m altitude), inside ch. 4's band [0.35, 0.5], where the leader would stop and
     wait for ever. Hence a lower band and the stall exit (docs/thesis-notes.md)."""
 
-    enter_overlap: Annotated[float, Field(ge=0, lt=1)] = 0.25
-    exit_overlap: Annotated[float, Field(gt=0, lt=1)] = 0.4
-    stall_s: Positive | None = 5.0
+    enter_overlap: _same(RecoveryConfig, "enter_overlap") = 0.25
+    exit_overlap: _same(RecoveryConfig, "exit_overlap") = 0.4
+    stall_s: _same(RecoveryConfig, "stall_s") = 5.0
 
 
 class OnlineCoverageScenario(ScenarioBase):
@@ -163,4 +216,82 @@ class OnlineCoverageScenario(ScenarioBase):
     @model_validator(mode="after")
     def _physical(self) -> OnlineCoverageScenario:
         check_leader_follower(self)
+        check_raster(self)
+        check_bandwidth_nodes(self.area, self.bandwidth)  # as ch. 4's
         return self
+
+
+def raster_margin_m(sc: OnlineCoverageScenario) -> float:
+    """m, how far the planner's coverage raster extends beyond the area's bounding box on each
+    side: twice the footprint half side at `altitude.z_max_m`, so it holds every footprint near
+    the area (0 for the boustrophedon baseline, which builds no planner raster)."""
+    if sc.planner.kind == "boustrophedon":
+        return 0.0
+    tan_half = float(np.tan(np.deg2rad(sc.camera.aperture_deg) / 2))  # as the build's
+    return 2 * (sc.altitude.z_max_m * tan_half)
+
+
+def _cells(width: float, height: float, cell: float) -> int:
+    """Cells of a raster of `cell` over width x height (as `CoverageGrid` counts them)."""
+    return max(1, math.ceil(width / cell - 1e-9)) * max(1, math.ceil(height / cell - 1e-9))
+
+
+def _bytes(n: float) -> str:
+    for unit in ("B", "kB", "MB", "GB", "TB", "PB", "EB"):
+        if n < 1000 or unit == "EB":
+            return f"{n:.3g} {unit}"
+        n /= 1000
+    raise AssertionError  # pragma: no cover
+
+
+def _round_up(x: float) -> float:
+    """x rounded up to 3 significant digits."""
+    unit = 10.0 ** (math.floor(math.log10(x)) - 2)
+    return math.ceil(x / unit) * unit
+
+
+def check_raster(sc: OnlineCoverageScenario) -> None:
+    """ValueError naming `planner.cell_m` if the coverage raster would exceed MAX_RASTER_CELLS
+    (the baseline's, MAX_BASELINE_CELLS), before anything is allocated; naming the area's key
+    (or `altitude.z_max_m`, when the planner raster's margin makes it too large) if no allowed
+    cell_m fits."""
+    xmin, ymin, xmax, ymax = sc.area.bounds
+    margin = raster_margin_m(sc)
+    width, height = xmax - xmin + 2 * margin, ymax - ymin + 2 * margin
+    cell = sc.planner.cell_m
+    cells = _cells(width, height, cell)
+    if sc.planner.kind == "boustrophedon":
+        limit, per_cell, what = MAX_BASELINE_CELLS, BASELINE_BYTES_PER_CELL, "baseline's raster"
+    else:
+        limit, per_cell, what = MAX_RASTER_CELLS, RASTER_BYTES_PER_CELL, "coverage raster"
+    if cells <= limit:
+        return
+    least = math.sqrt(width * height / limit)
+    while _cells(width, height, least) > limit:
+        least *= 1.001
+    polygon = sc.area.vertices is not None
+    named = "area.vertices" if polygon else "area.width_m x area.height_m"
+    grown = (
+        f" grown by {margin:.3g} m each side (twice a footprint's half side at "
+        f"altitude.z_max_m = {sc.altitude.z_max_m:g} m, camera.aperture_deg = "
+        f"{sc.camera.aperture_deg:g})"
+        if margin
+        else ""
+    )
+    size = (
+        f"the {xmax - xmin:g} x {ymax - ymin:g} m area ({named}){grown} is {cells:.3g} cells "
+        f"of planner.cell_m = {cell:g} m ({_bytes(cells * per_cell)}); the {what} may have at "
+        f"most {limit:.3g} cells"
+    )
+    largest = PlannerConfig.model_fields["cell_m"].json_schema_extra["range"][1]
+    if least <= largest:
+        raise ValueError(f"planner.cell_m: {size} (cell_m >= {_round_up(least):g} m here)")
+    if _cells(xmax - xmin, ymax - ymin, largest) <= limit:  # the margin's fault
+        raise ValueError(
+            f"altitude.z_max_m: {size}, more than even the largest planner.cell_m = "
+            f"{largest:g} m gives: lower altitude.z_max_m or narrow camera.aperture_deg"
+        )
+    raise ValueError(
+        f"{'area.vertices' if polygon else 'area.width_m'}: {size}, more than even the largest "
+        f"planner.cell_m = {largest:g} m gives: use a smaller area"
+    )

@@ -25,6 +25,7 @@ from mascot.swarm.schema import (
     SimulationConfig,
     SinePath,
     SwarmConfig,
+    check_bandwidth_nodes,
 )
 
 __all__ = ["SwarmPathScenario"]
@@ -64,4 +65,5 @@ class SwarmPathScenario(ScenarioBase):
                 f": the leader cannot keep up with a faster reference, got {self.path_speed_mps:g}"
             )
         check_leader_follower(self)
+        check_bandwidth_nodes(self.area, self.bandwidth)
         return self
