@@ -28,9 +28,9 @@ def find_scenario(name_or_path: str | Path) -> Path:
     scenario of that name (`mascot list`); a path that does not exist is returned as given
     (reading it reports it missing)."""
     path = Path(name_or_path)
-    shipped = named_scenarios()
     if os.path.lexists(path):
         return path
+    shipped = named_scenarios()
     if path.suffix == ".toml" or len(path.parts) > 1:
         if path.stem in shipped:  # e.g. experiments/ch4_sine_n5.toml outside the repository
             raise ConfigError(
