@@ -1,10 +1,16 @@
-"""Shared fixtures for the CLI integration tests: run the installed `mascot` console script."""
+"""Shared fixtures for the CLI integration tests: run the installed `mascot` console script
+(`mascot`), or the same command line in this process (`mascot_here`, for the large tables of
+bad input: a process start costs about 1.5 s, a refusal a few ms)."""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import subprocess
 import sys
+import traceback
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 
@@ -60,6 +66,38 @@ def mascot(mascot_argv: Callable[..., list[str]], cli_env: dict[str, str]) -> Ru
             timeout=timeout,
             check=False,
         )
+
+    return run
+
+
+@pytest.fixture(scope="session")
+def mascot_here() -> RunMascot:
+    """Run `mascot *args` in this process, as the console script would (`cli.dispatch`), in
+    `cwd`; its stdout, stderr and exit code as a completed process. Whatever would reach the
+    terminal of a real process is in its stderr: a traceback for an exception the command let
+    through, and every warning it did not handle (Python prints those)."""
+    from mascot.apps.cli import dispatch
+
+    def run(*args: str | Path, cwd: Path, timeout: float = 120) -> subprocess.CompletedProcess[str]:
+        argv = [str(a) for a in args]
+        stdout, stderr = io.StringIO(), io.StringIO()
+        with (
+            contextlib.chdir(cwd),
+            contextlib.redirect_stdout(stdout),
+            contextlib.redirect_stderr(stderr),
+            warnings.catch_warnings(record=True) as caught,
+        ):
+            warnings.simplefilter("always")
+            try:
+                code = dispatch(argv)
+            except SystemExit as err:
+                code = err.code if isinstance(err.code, int) else 1
+            except Exception:  # noqa: BLE001 - what a real process would print
+                traceback.print_exc(file=stderr)
+                code = 1
+        for w in caught:
+            stderr.write(warnings.formatwarning(w.message, w.category, w.filename, w.lineno))
+        return subprocess.CompletedProcess(argv, code, stdout.getvalue(), stderr.getvalue())
 
     return run
 

@@ -4,6 +4,9 @@ Each case must exit 2 with exactly one line on stderr that starts with "error:" 
 key or argument (the case's words), print no traceback and nothing on stdout, and write
 nothing: the working folder holds exactly what the case put there before. Scenario cases run
 through `mascot validate` as well as `mascot run` (or `compare`): both must refuse them.
+The cases run the command line in this process (`mascot_here`), but those that could block
+on a FIFO; `test_the_console_script_refuses_alike` runs a sample through the installed
+script, so what is checked here is what a user's shell sees.
 """
 
 from __future__ import annotations
@@ -748,11 +751,18 @@ def test_the_corpus_is_large_and_covers_every_command_and_kind():
     assert len(CASES) >= 60
 
 
+# Cases that read a FIFO if a check is missing run as a process, whose timeout ends a hang.
+BLOCKING = ("fifo", "ch8-here")
+
+
 @pytest.mark.parametrize(("case", "command"), PARAMS)
-def test_bad_input_is_one_line_exit_2_and_writes_nothing(mascot, tmp_path, case, command):
+def test_bad_input_is_one_line_exit_2_and_writes_nothing(
+    mascot, mascot_here, tmp_path, case, command
+):
     scenario = _prepare(tmp_path, case.target)
     before = _tree(tmp_path)
-    proc = mascot(*_argv(command, scenario, case), cwd=tmp_path)
+    run = mascot if case.target in BLOCKING else mascot_here
+    proc = run(*_argv(command, scenario, case), cwd=tmp_path)
     assert "Traceback" not in proc.stderr + proc.stdout, proc.stderr
     assert proc.returncode == 2, (proc.returncode, proc.stdout, proc.stderr)
     assert proc.stdout.strip() == ""
@@ -762,3 +772,19 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(mascot, tmp_path, case,
         assert word in line, f"{word!r} not named in: {line}"
     assert _tree(tmp_path) == before, f"written: {_tree(tmp_path) - before}"
     assert os.access(tmp_path, os.W_OK)
+
+
+SAMPLE = ("missing-file", "binary-file", "unknown-command", "bench-unknown-option")
+
+
+@pytest.mark.parametrize("name", SAMPLE)
+def test_the_console_script_refuses_alike(mascot, mascot_here, tmp_path, name):
+    """The installed script and the in-process command line print the same line and exit
+    with the same code (so the in-process table stands for the script)."""
+    case = CASES[name]
+    scenario = _prepare(tmp_path, case.target)
+    argv = _argv(case.commands[0], scenario, case)
+    there, here = mascot(*argv, cwd=tmp_path), mascot_here(*argv, cwd=tmp_path)
+    assert there.returncode == here.returncode == 2
+    assert there.stderr.strip() == here.stderr.strip() != ""
+    assert there.stdout == here.stdout == ""

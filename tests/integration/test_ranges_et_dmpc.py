@@ -94,13 +94,13 @@ PARAMS = [
 
 @pytest.mark.parametrize(("sets", "words", "command"), PARAMS)
 def test_out_of_range_is_one_line_exit_2_and_writes_nothing(
-    mascot, assert_refused, tmp_path, sets, words, command
+    mascot_here, assert_refused, tmp_path, sets, words, command
 ):
     before = sorted(tmp_path.iterdir())
     args = [a for item in sets for a in ("--set", item)]
     if command == "run":
         args = ["--out", "out", "--quiet", *args]
-    proc = mascot(command, CH6, *args, cwd=tmp_path)
+    proc = mascot_here(command, CH6, *args, cwd=tmp_path)
     assert_refused(proc, words)
     assert sorted(tmp_path.iterdir()) == before
 
@@ -176,11 +176,11 @@ def test_the_shipped_scenarios_and_the_thesis_values_are_inside_the_ranges():
     ],
     ids=["fast-loop-slow-lag-delays", "largest-formation", "smallest-weights-largest-bitrates"],
 )  # fmt: skip
-def test_accepted_extremes_run_without_warnings_or_nan(mascot, tmp_path, sets):
+def test_accepted_extremes_run_without_warnings_or_nan(mascot_here, tmp_path, sets):
     args = [a for item in (*FIG, "path.laps=0.005", "simulation.settle_s=0.2", *sets)
             for a in ("--set", item)]  # fmt: skip
-    proc = mascot("run", CH6, "--out", "out", "--quiet", "--no-plots", *args, cwd=tmp_path)
+    proc = mascot_here("run", CH6, "--out", "out", "--quiet", "--no-plots", *args, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
-    assert "Warning" not in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+    assert "warning" not in proc.stderr.lower() and "Traceback" not in proc.stderr, proc.stderr
     text = (Path(tmp_path) / "out" / "metrics.json").read_text()
     assert "NaN" not in text and "Infinity" not in text

@@ -118,7 +118,7 @@ PARAMS = [
 
 @pytest.mark.parametrize(("target", "sets", "words", "command"), PARAMS)
 def test_out_of_range_is_one_line_exit_2_and_writes_nothing(
-    mascot, assert_refused, tmp_path, target, sets, words, command
+    mascot_here, assert_refused, tmp_path, target, sets, words, command
 ):
     if isinstance(target, tuple):
         name, content = target
@@ -128,7 +128,7 @@ def test_out_of_range_is_one_line_exit_2_and_writes_nothing(
     args = [a for item in sets for a in ("--set", item)]
     if command == "run":
         args = ["--out", "out", "--quiet", *args]
-    proc = mascot(command, target, *args, cwd=tmp_path)
+    proc = mascot_here(command, target, *args, cwd=tmp_path)
     assert_refused(proc, words)
     assert sorted(tmp_path.iterdir()) == before
 
@@ -196,13 +196,13 @@ def test_the_ch5_sections_keep_the_shared_ranges():
     ],
     ids=["tiny-weights", "largest-damping-and-turns", "extremes"],
 )
-def test_accepted_extremes_run_without_warnings_or_nan(mascot, tmp_path, sets):
+def test_accepted_extremes_run_without_warnings_or_nan(mascot_here, tmp_path, sets):
     args = [a for item in sets for a in ("--set", item)]
-    proc = mascot(
+    proc = mascot_here(
         "run", CH5, "--out", "out", "--quiet", "--no-plots", "--set",
         "simulation.max_time_s=2", *args, cwd=tmp_path,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
-    assert "Warning" not in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+    assert "warning" not in proc.stderr.lower() and "Traceback" not in proc.stderr, proc.stderr
     text = (Path(tmp_path) / "out" / "metrics.json").read_text()
     assert "NaN" not in text and "Infinity" not in text

@@ -125,14 +125,16 @@ def _tree(folder: Path) -> set[str]:
 
 @pytest.mark.parametrize("command", ["validate", "run"])
 @pytest.mark.parametrize("name", list(CASES))
-def test_extreme_value_is_one_line_naming_the_key(mascot, assert_refused, tmp_path, name, command):
+def test_extreme_value_is_one_line_naming_the_key(
+    mascot_here, assert_refused, tmp_path, name, command
+):
     scenario, sets, words = CASES[name]
     (tmp_path / "huge.csv").write_text(HUGE_LOAD_CSV)
     sets = [s.replace("HERE", str(tmp_path)) for s in sets]
     extra = ["--out", "out", "--quiet"] if command == "run" else []
     before = _tree(tmp_path)
     argv = [command, scenario, *extra, *(a for s in sets for a in ("--set", s))]
-    proc = mascot(*argv, cwd=tmp_path)
+    proc = mascot_here(*argv, cwd=tmp_path)
     assert_refused(proc, words)
     assert _tree(tmp_path) == before, f"written: {_tree(tmp_path) - before}"
 
@@ -161,8 +163,8 @@ ACCEPTED = {
 
 
 @pytest.mark.parametrize("name", list(ACCEPTED))
-def test_range_ends_validate(mascot, tmp_path, name):
+def test_range_ends_validate(mascot_here, tmp_path, name):
     scenario, sets = ACCEPTED[name]
-    proc = mascot("validate", scenario, *(a for s in sets for a in ("--set", s)), cwd=tmp_path)
+    proc = mascot_here("validate", scenario, *(a for s in sets for a in ("--set", s)), cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert "valid" in proc.stdout

@@ -80,12 +80,12 @@ CASES = {
 
 @pytest.mark.parametrize("command", ["sweep", "validate"])
 @pytest.mark.parametrize("case", list(CASES))
-def test_a_bad_sweep_file_is_refused_before_any_run(mascot, tmp_path, case, command):
+def test_a_bad_sweep_file_is_refused_before_any_run(mascot_here, tmp_path, case, command):
     edits, words, needs_a_run = CASES[case]
     path = edited(tmp_path, *edits)
     args = ("--out", "s") if command == "sweep" else ()
     t0 = time.perf_counter()
-    proc = mascot(command, path.name, *args, *(FAST if needs_a_run else ()), cwd=tmp_path)
+    proc = mascot_here(command, path.name, *args, *(FAST if needs_a_run else ()), cwd=tmp_path)
     elapsed = time.perf_counter() - t0
     line = proc.stderr.strip()  # (a progress bar on a pipe leaves a blank line before it)
     assert proc.returncode == 2, proc.stderr + proc.stdout

@@ -117,9 +117,27 @@ def _warn(messages: list[warnings.WarningMessage]) -> None:
         console.print(f"[yellow]warning:[/] {escape(w)}", highlight=False, soft_wrap=True)
 
 
+class Bar:
+    """A live progress bar: `bar(done, total)` moves it (the total may change: a mission that
+    ends early), `bar.stage(what)` says what it does once the counting is over."""
+
+    def __init__(self, bar: Progress, task) -> None:
+        self._bar, self._task = bar, task
+        self.done: float = 0.0
+        self.total: float | None = None
+
+    def __call__(self, done: float, total: float, info: str | None = None) -> None:
+        self.done, self.total = done, total
+        text = f"{done:.0f}/{total:.0f}" if info is None else info
+        self._bar.update(self._task, completed=done, total=total, info=text)
+
+    def stage(self, what: str) -> None:
+        self._bar.update(self._task, completed=self.total, info=f"{what} ...")
+
+
 @contextmanager
-def progress_bar(description: str, total: float, *, quiet: bool) -> Iterator:
-    """Yield a callback `update(done, total)` drawing a rich progress bar (nothing if quiet)."""
+def progress_bar(description: str, total: float | None, *, quiet: bool) -> Iterator[Bar | None]:
+    """Yield a `Bar` (None if quiet); `total` None until the first update tells it."""
     if quiet:
         yield None
         return
@@ -130,13 +148,7 @@ def progress_bar(description: str, total: float, *, quiet: bool) -> Iterator:
         TimeElapsedColumn(),
     ]
     with Progress(*columns, console=console, transient=True) as bar:
-        task = bar.add_task(escape(description), total=total, info="")
-
-        def update(done: float, total_: float, info: str | None = None) -> None:
-            text = f"{done:.0f}/{total_:.0f}" if info is None else info
-            bar.update(task, completed=done, total=total_, info=text)
-
-        yield update
+        yield Bar(bar, bar.add_task(escape(description), total=total, info=""))
 
 
 def _clock(seconds: float) -> str:
@@ -256,7 +268,7 @@ def run(
     quiet: QuietOption = False,
 ) -> None:
     """Run a scenario and write metrics.json, trace.npz, scenario.resolved.toml and plots."""
-    from mascot.run.pipeline import run_scenario
+    from mascot.run.pipeline import prepare_run
     from mascot.run.registry import runner_for
     from mascot.run.scenarios import load_scenario
 
@@ -264,24 +276,25 @@ def run(
         path = _scenario_path(scenario)
         sc = load_scenario(path, overrides)
         target = out_dir or Path("out") / path.stem
+        prepared = prepare_run(
+            sc, target, plots=False if no_plots else None, animate=animate or None,
+            overwrite=overwrite,
+        )  # fmt: skip
         runner = runner_for(sc)
-        runner.check(sc)
         note = runner.note(sc) if runner.note else None
         if note and not quiet:
             console.print(f"note: {escape(note)}", highlight=False, soft_wrap=True)
-        with progress_bar(sc.name, runner.horizon(sc), quiet=quiet) as update:
+        with progress_bar(sc.name, prepared.horizon_s, quiet=quiet) as bar:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
-                result = run_scenario(
-                    sc,
-                    target,
-                    progress=update,
-                    plots=False if no_plots else None,
-                    animate=animate or None,
-                    overwrite=overwrite,
-                )
+                result = prepared.run(bar, bar and bar.stage)
     except ConfigError as err:
         raise _fail(str(err)) from None
+    if bar is not None and bar.total is not None and bar.total < prepared.horizon_s * (1 - 1e-9):
+        console.print(
+            f"the mission finished at t = {bar.total:.1f} s, before the "
+            f"{prepared.horizon_s:.1f} s it was allowed", highlight=False, soft_wrap=True,
+        )  # fmt: skip
     _warn(caught)
     if as_json:
         out.print_json(json.dumps(result.metrics))
@@ -526,7 +539,6 @@ def compare(
 ) -> None:
     """Run several strategies on the same path and bandwidth; compare area and circularity."""
     from mascot.run.compare import load_comparison, run_comparison
-    from mascot.run.registry import runner_for
 
     try:
         path = _scenario_path(comparison)
@@ -536,10 +548,7 @@ def compare(
 
             def bar(label: str):
                 stack.close()  # one live progress bar at a time: finish the previous run's
-                sc = dict(spec.scenarios)[label]
-                return stack.enter_context(
-                    progress_bar(label, runner_for(sc).horizon(sc), quiet=quiet)
-                )
+                return stack.enter_context(progress_bar(label, None, quiet=quiet))
 
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
@@ -781,23 +790,33 @@ def _usage_error_line(err) -> str:
     return f"{err.format_message()}{hint}".replace("\n", " ")
 
 
-def main() -> None:
-    """Console-script entry point: signals and usage errors become one line and an exit code."""
+def dispatch(args: list[str]) -> int:
+    """Run the command line on `args`; return its exit code. Usage errors become one line;
+    an interruption is left to the caller (`main` turns it into 130 / 143)."""
     from typer._click.exceptions import ClickException, NoArgsIsHelpError  # typer is pinned
 
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, _interrupt)
     command = typer.main.get_command(app)
     try:
-        code = command.main(prog_name="mascot", standalone_mode=False)
+        code = command.main(args, prog_name="mascot", standalone_mode=False)
     except NoArgsIsHelpError as err:
         typer.echo(err.ctx.get_help())
-        sys.exit(0)
+        return 0
     except ClickException as err:
         console.print(
             f"[bold red]error:[/] {escape(_usage_error_line(err))}", highlight=False, soft_wrap=True
         )
-        sys.exit(err.exit_code)
+        return err.exit_code
+    except typer.Exit as err:
+        return err.exit_code
+    return code or 0
+
+
+def main() -> None:
+    """Console-script entry point: signals and usage errors become one line and an exit code."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, _interrupt)
+    try:
+        code = dispatch(sys.argv[1:])
     except BaseException as err:
         if not (_received or _interrupted(err)):
             raise
@@ -805,4 +824,4 @@ def main() -> None:
     if _received or code == 130:  # 130: typer's own KeyboardInterrupt handling
         console.print("interrupted", highlight=False)
         sys.exit(128 + _received[0] if _received else 130)
-    sys.exit(code or 0)
+    sys.exit(code)

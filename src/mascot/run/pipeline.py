@@ -1,14 +1,16 @@
 """Run a validated scenario end to end and write its output folder.
 
-The folder is checked before the simulation starts and assembled in a hidden sibling that is
-renamed into place at the end (`apps.folders`), so a run that fails (bad input found while
-wiring, an interrupted simulation) leaves nothing half-written and never deletes a user's file.
+Every check is made before the simulation starts (`prepare_run`: the mission is built, the
+output folder checked), and the folder is assembled in a hidden sibling that is renamed into
+place at the end (`run.folders`), so a run that fails (bad input found while wiring, an
+interrupted simulation) leaves nothing half-written and never deletes a user's file.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,9 +20,17 @@ from mascot.errors import ConfigError
 from mascot.run.folders import check_output_folder, staged_folder
 from mascot.run.registry import runner_for
 from mascot.scenarios.loading import scenario_to_toml
-from mascot.specs.system import ProgressCallback
+from mascot.specs.system import ProgressCallback, Startable
 
-__all__ = ["RunOutput", "read_run", "run_scenario", "scenario_sha256", "simulate"]
+__all__ = [
+    "PreparedRun",
+    "RunOutput",
+    "prepare_run",
+    "read_run",
+    "run_scenario",
+    "scenario_sha256",
+    "simulate",
+]
 
 
 @dataclass
@@ -52,6 +62,73 @@ def scenario_sha256(scenario: BaseModel) -> str:
     return hashlib.sha256(scenario_to_toml(scenario).encode()).hexdigest()
 
 
+@dataclass
+class PreparedRun:
+    """A run every check has passed (`prepare_run`): its mission built, its output folder
+    free; `run` simulates it and writes the folder."""
+
+    scenario: BaseModel
+    mission: Startable
+    out_dir: Path
+    plots: bool
+    animate: bool
+    overwrite: bool
+
+    @property
+    def horizon_s(self) -> float:
+        """Simulated seconds the run lasts at most (a mission with an end rule may stop before)."""
+        return self.mission.horizon_s
+
+    def run(
+        self,
+        progress: ProgressCallback | None = None,
+        stage: Callable[[str], None] | None = None,
+    ) -> RunOutput:
+        """Simulate; write metrics.json, trace.npz, scenario.resolved.toml and the plots.
+        `stage(what)` is told when the simulation is over and the writing starts."""
+        sc, runner = self.scenario, runner_for(self.scenario)
+        result = self.mission.run(progress)
+        metrics = {"scenario": sc.name, "seed": sc.seed, **runner.metrics(sc, result)}
+        digest = scenario_sha256(sc)
+        tell = stage or (lambda what: None)
+        with staged_folder(
+            self.out_dir, kind="run", overwrite=self.overwrite, scenario_sha256=digest
+        ) as tmp:
+            tell("writing metrics and trace")
+            (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2, allow_nan=False) + "\n")
+            (tmp / "scenario.resolved.toml").write_text(scenario_to_toml(sc))
+            result.save(tmp / "trace.npz")
+            if self.plots:
+                tell("writing plots")
+                runner.plot(sc, result, tmp)
+            if self.animate:
+                tell("writing mission.gif")
+                result.animate(tmp / "mission.gif")
+        return RunOutput(result, metrics, self.out_dir)
+
+
+def prepare_run(
+    scenario: BaseModel,
+    out_dir: str | Path,
+    *,
+    plots: bool | None = None,
+    animate: bool | None = None,
+    overwrite: bool = False,
+) -> PreparedRun:
+    """Every check of a run before its first simulated step: the options, the mission built
+    (`Runner.build`), the output folder. Plots and animation default to the scenario's
+    `output` section."""
+    out_dir = Path(out_dir)
+    runner = runner_for(scenario)
+    want_plots = scenario.output.plots if plots is None else plots
+    want_gif = getattr(scenario.output, "animate", False) if animate is None else animate
+    if want_gif and not runner.animates:
+        raise ConfigError(f"--animate: {scenario.kind} scenarios have no animation")
+    mission = runner.build(scenario)
+    check_output_folder(out_dir, overwrite=overwrite)
+    return PreparedRun(scenario, mission, out_dir, want_plots, want_gif, overwrite)
+
+
 def run_scenario(
     scenario: BaseModel,
     out_dir: str | Path,
@@ -65,25 +142,5 @@ def run_scenario(
 
     Every check (the scenario's, the output folder's) runs before the simulation starts.
     """
-    out_dir = Path(out_dir)
-    runner = runner_for(scenario)
-    want_plots = scenario.output.plots if plots is None else plots
-    want_gif = getattr(scenario.output, "animate", False) if animate is None else animate
-    if want_gif and not runner.animates:
-        raise ConfigError(f"--animate: {scenario.kind} scenarios have no animation")
-    runner.check(scenario)
-    check_output_folder(out_dir, overwrite=overwrite)
-    output = simulate(scenario, progress)
-    digest = scenario_sha256(scenario)
-    with staged_folder(out_dir, kind="run", overwrite=overwrite, scenario_sha256=digest) as tmp:
-        (tmp / "metrics.json").write_text(
-            json.dumps(output.metrics, indent=2, allow_nan=False) + "\n"
-        )
-        (tmp / "scenario.resolved.toml").write_text(scenario_to_toml(scenario))
-        output.result.save(tmp / "trace.npz")
-        if want_plots:
-            runner.plot(scenario, output.result, tmp)
-        if want_gif:
-            output.result.animate(tmp / "mission.gif")
-    output.out_dir = out_dir
-    return output
+    prepared = prepare_run(scenario, out_dir, plots=plots, animate=animate, overwrite=overwrite)
+    return prepared.run(progress)

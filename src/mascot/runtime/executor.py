@@ -116,7 +116,9 @@ class LockstepExecutor:
     ) -> ExecutorTrace:
         """Run up to `max_steps` control steps (fewer if `stop` says so); return the trace.
 
-        `progress(t, horizon)` is called every simulated second (horizon: max_steps * ts).
+        `progress(t, horizon)` is called every simulated second (horizon: max_steps * ts),
+        and as `progress(t, t)` at the step `stop` ends the run (the total shrinks to what
+        the run lasted, so a progress bar knows it ended early).
         """
         start = time.perf_counter()
         agents, n, ts, plant = self.agents, len(self.agents), self.ts, self.plant
@@ -188,6 +190,8 @@ class LockstepExecutor:
                 progress(min((k + 1) * ts, horizon), horizon)
             if stop is not None and stop(k, plant.state, info):
                 stopped = True
+                if progress is not None:  # over before the horizon: the total shrinks
+                    progress((k + 1) * ts, (k + 1) * ts)
                 break
         common, own = _stack(infos, n)
         return ExecutorTrace(

@@ -35,8 +35,8 @@ class Mission:
     measurements from the plant; transport: the channel (reset with `seed` for its loss and
     jitter draws); stop(k, states, infos): ends the run early (None: never); result(trace):
     the system's result container; steps: the most control steps; ts: the control period, s;
-    horizon_s: the simulated seconds a progress bar counts to (None: steps * ts); seed: the
-    run's seed (each agent is reset with a child of it).
+    horizon_s: the simulated seconds the run lasts at most, what a progress bar counts to
+    (None: steps * ts); seed: the run's seed (each agent is reset with a child of it).
     """
 
     plant: Plant
@@ -49,6 +49,10 @@ class Mission:
     ts: float
     horizon_s: float | None = None
     seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.horizon_s is None:
+            self.horizon_s = self.steps * self.ts
 
     def run(self, progress: ProgressCallback | None = None):
         """Simulate; return the result. `progress(t, horizon)` every simulated second."""

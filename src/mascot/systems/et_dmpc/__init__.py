@@ -4,25 +4,23 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mascot.specs.system import ProgressCallback, Runner, System
+from mascot.specs.system import Runner, System
 from mascot.systems.et_dmpc.result import EtDmpcResult
 from mascot.systems.et_dmpc.schema import EtDmpcScenario
 
 __all__ = ["SYSTEM"]
 
 
-def _check(sc: EtDmpcScenario) -> None:
-    from mascot.systems.et_dmpc.build import check_scenario
-
-    check_scenario(sc)
-
-
-def _simulate(sc: EtDmpcScenario, progress: ProgressCallback | None):
+def _build(sc: EtDmpcScenario):
     from mascot.systems.et_dmpc.build import build_mission
+
+    return build_mission(sc)
+
+
+def _metrics(sc: EtDmpcScenario, result) -> dict:
     from mascot.systems.et_dmpc.metrics import et_dmpc_metrics
 
-    result = build_mission(sc).run(progress)
-    return result, et_dmpc_metrics(result)
+    return et_dmpc_metrics(result)
 
 
 def _plot(sc: EtDmpcScenario, result, folder: Path) -> None:
@@ -31,17 +29,11 @@ def _plot(sc: EtDmpcScenario, result, folder: Path) -> None:
     save_et_dmpc_plots(result, folder)
 
 
-def _horizon(sc: EtDmpcScenario) -> float:
-    from mascot.systems.et_dmpc.build import mission_steps
-
-    return mission_steps(sc) * sc.simulation.ts_s
-
-
 SYSTEM = System(
     name="et_dmpc",
     chapter="6",
     schema=EtDmpcScenario,
-    runner=Runner(_check, _simulate, _plot, _horizon, result=EtDmpcResult),
+    runner=Runner(_build, _metrics, _plot, result=EtDmpcResult),
     studies={
         "ch6": (
             "mascot.systems.et_dmpc.study:CH6",

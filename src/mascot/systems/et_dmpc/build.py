@@ -116,13 +116,9 @@ def leader_reference(sc: EtDmpcScenario) -> Trajectory:
     return PathAtSpeed(path=path, speed=p.speed_mps, altitude=p.altitude_m)
 
 
-def mission_steps(sc: EtDmpcScenario) -> int:
+def mission_steps(sc: EtDmpcScenario, reference: Trajectory) -> int:
     """Control steps (at least one): the leader's reference, then `simulation.settle_s`."""
-    return _steps(sc, leader_reference(sc).duration_s)
-
-
-def _steps(sc: EtDmpcScenario, reference_s: float) -> int:
-    seconds = reference_s + sc.simulation.settle_s
+    seconds = reference.duration_s + sc.simulation.settle_s
     return max(1, int(np.ceil(seconds / sc.simulation.ts_s - 1e-9)))
 
 
@@ -164,13 +160,13 @@ def check_path_size(sc: EtDmpcScenario) -> None:
     )
 
 
-def initial_states(sc: EtDmpcScenario) -> np.ndarray:
-    """(N, 6) at rest: the nominal formation at the reference's start, each coordinate
+def initial_states(sc: EtDmpcScenario, reference: Trajectory) -> np.ndarray:
+    """(N, 6) at rest: the nominal formation at the leader's reference's start, each coordinate
     jittered uniformly within +-swarm.initial_jitter_m (seeded by `seed`); agent by agent, a
     draw closer than nmpc.d_safe_m to an agent already placed is redrawn. Altitudes are
     clipped into the NMPC's band."""
     n, form = sc.swarm.n_agents, formation(sc)
-    start = leader_reference(sc).positions(np.zeros(1))[0]
+    start = reference.positions(np.zeros(1))[0]
     start[2] = sc.swarm.initial_altitude_m
     nominal = np.array([start + form.offset(i, np.array([start[2]]))[0] for i in range(n)])
     rng = np.random.default_rng(sc.seed)
@@ -192,13 +188,14 @@ def initial_states(sc: EtDmpcScenario) -> np.ndarray:
     return np.hstack([placed, np.zeros((n, 3))])
 
 
-def check_scenario(sc: EtDmpcScenario) -> None:
-    """Every check before the run: the path's size, run length, a feasible start, the
-    backend's install."""
+def check_scenario(sc: EtDmpcScenario) -> tuple[Trajectory, np.ndarray]:
+    """Every check before the mission is wired: the path's size, the run's length, a feasible
+    start, the backend's install. Returns (the leader's reference, the initial states)."""
     check_path_size(sc)
     ts, settle = sc.simulation.ts_s, sc.simulation.settle_s
-    reference_s = leader_reference(sc).duration_s
-    steps, n = _steps(sc, reference_s), sc.swarm.n_agents
+    reference = leader_reference(sc)
+    reference_s = reference.duration_s
+    steps, n = mission_steps(sc, reference), sc.swarm.n_agents
     limit = int(min(MAX_STEPS, MAX_AGENT_STEPS // n))
     if steps > limit:
         fig = isinstance(sc.path, FigureEightPath)
@@ -214,8 +211,9 @@ def check_scenario(sc: EtDmpcScenario) -> None:
             f"and may have at most {limit:,} steps here ({limit * ts:,.0f} s): shorten the "
             "path or settle_s"
         )
-    initial_states(sc)
+    x0 = initial_states(sc, reference)
     require_backend(sc.nmpc.backend)
+    return reference, x0
 
 
 def d_min(sc: EtDmpcScenario) -> float:
@@ -262,10 +260,11 @@ def make_solver(sc: EtDmpcScenario, slots: int, lag: VelocityLag) -> Mpc:
 
 
 def build_mission(sc: EtDmpcScenario) -> Mission:
+    """The ch. 6 mission, checked (`check_scenario`) and wired, nothing simulated."""
+    reference, x0 = check_scenario(sc)
     n = sc.swarm.n_agents
     slots = n - 1 if sc.comm.radius_m is None else min(n - 1, PRUNED_SLOTS)
     form = formation(sc)
-    reference = leader_reference(sc)
     lag = model(sc)
     b = sc.bandwidth
     altitude_map = AltitudeMap(b.b_min, b.b_max, b.z_min_m, b.z_max_m)
@@ -309,13 +308,13 @@ def build_mission(sc: EtDmpcScenario) -> Mission:
         return et_dmpc_result(trace, sc, reference=reference, formation=form, field=field)
 
     return Mission(
-        plant=build_plant(sc.plant, lag, initial_states(sc)),
+        plant=build_plant(sc.plant, lag, x0),
         agents=agents,
         sensors=BandwidthSensors(field),
         transport=build_transport(sc.comm),
         stop=None,
         result=result,
-        steps=mission_steps(sc),
+        steps=mission_steps(sc, reference),
         ts=sc.simulation.ts_s,
         seed=sc.seed,  # the transport's loss and jitter draws (the start is drawn above)
     )

@@ -4,25 +4,23 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mascot.specs.system import ProgressCallback, Runner, System
+from mascot.specs.system import Runner, System
 from mascot.systems.grid.result import GridResult
 from mascot.systems.grid.schema import SwarmGridScenario
 
 __all__ = ["SYSTEM"]
 
 
-def _check(sc: SwarmGridScenario) -> None:
-    from mascot.systems.grid.build import check_grid
-
-    check_grid(sc)
-
-
-def _simulate(sc: SwarmGridScenario, progress: ProgressCallback | None):
+def _build(sc: SwarmGridScenario):
     from mascot.systems.grid.build import build_grid_mission
+
+    return build_grid_mission(sc)
+
+
+def _metrics(sc: SwarmGridScenario, result) -> dict:
     from mascot.systems.grid.metrics import grid_metrics
 
-    result = build_grid_mission(sc).run(progress)
-    return result, grid_metrics(result, sample_s=sc.metrics.sample_s)
+    return grid_metrics(result, sample_s=sc.metrics.sample_s)
 
 
 def _plot(sc: SwarmGridScenario, result, folder: Path) -> None:
@@ -36,10 +34,9 @@ SYSTEM = System(
     chapter="7",
     schema=SwarmGridScenario,
     runner=Runner(
-        _check,
-        _simulate,
+        _build,
+        _metrics,
         _plot,
-        lambda sc: sc.simulation.max_time_s,
         result=GridResult,
     ),
     studies={

@@ -34,10 +34,11 @@ from mascot.systems.grid.schema import SwarmGridScenario
 __all__ = ["build_grid_mission", "check_grid", "grid_plan", "grid_result"]
 
 
-def check_grid(sc: SwarmGridScenario) -> None:
+def check_grid(sc: SwarmGridScenario) -> GridPlan:
     """Every check beyond the schema: the path lies in the area, a random start can be drawn
     in its box, the grid's agents start at least 2 r_safe apart (a random start keeps its
-    own separation, checked by the schema), and the rendezvous fits the trace's steps."""
+    own separation, checked by the schema), and the rendezvous fits the trace's steps.
+    Returns the mission's plan."""
     plan = grid_plan(sc)  # draws the random start, refused if it cannot be
     if sc.grid.start == "grid":
         check_start_separation(
@@ -46,6 +47,7 @@ def check_grid(sc: SwarmGridScenario) -> None:
         )  # fmt: skip
     else:
         _check_rendezvous_length(sc, plan)
+    return plan
 
 
 def _check_rendezvous_length(sc: SwarmGridScenario, plan: GridPlan) -> None:
@@ -103,8 +105,9 @@ def grid_plan(sc: SwarmGridScenario) -> GridPlan:
 def build_grid_mission(sc: SwarmGridScenario) -> Mission:
     """The ch. 7 mission: the grid agents on double integrators (7.1) at the control rate,
     with the bandwidth field as their sensor; the rendezvous (if any), then the mission until
-    the leader reaches the path's end or `simulation.max_time_s` of mission."""
-    plan = grid_plan(sc)
+    the leader reaches the path's end or `simulation.max_time_s` of mission (`check_grid`'s
+    checks made first)."""
+    plan = check_grid(sc)
     field = build_field(sc)
     rendezvous = plan.rendezvous()
     steps, end = plan.mission_steps, plan.path.end

@@ -4,25 +4,23 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mascot.specs.system import ProgressCallback, Runner, System
+from mascot.specs.system import Runner, System
 from mascot.systems.microgrid.result import MicrogridResult
 from mascot.systems.microgrid.schema import MicrogridScenario
 
 __all__ = ["SYSTEM"]
 
 
-def _check(sc: MicrogridScenario) -> None:
-    from mascot.systems.microgrid.build import check_microgrid
+def _build(sc: MicrogridScenario):
+    from mascot.systems.microgrid.build import build_microgrid
 
-    check_microgrid(sc)
+    return build_microgrid(sc)
 
 
-def _simulate(sc: MicrogridScenario, progress: ProgressCallback | None):
-    from mascot.systems.microgrid.build import run_microgrid
+def _metrics(sc: MicrogridScenario, result) -> dict:
     from mascot.systems.microgrid.metrics import microgrid_metrics
 
-    result = run_microgrid(sc, progress)
-    return result, microgrid_metrics(result)
+    return microgrid_metrics(result)
 
 
 def _note(sc: MicrogridScenario) -> str | None:
@@ -50,10 +48,9 @@ SYSTEM = System(
     chapter="8",
     schema=MicrogridScenario,
     runner=Runner(
-        _check,
-        _simulate,
+        _build,
+        _metrics,
         _plot,
-        lambda sc: sc.simulation.duration_s,
         result=MicrogridResult,
         note=_note,
     ),

@@ -1,10 +1,10 @@
-"""Wire a microgrid scenario: profiles, graph, sensors, converter loop; run it into a
-MicrogridResult."""
+"""Wire a microgrid scenario (profiles, graph, sensors, converter loop) into a `MicrogridRun`;
+run it into a MicrogridResult."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -41,11 +41,11 @@ from mascot.systems.microgrid.schema import MicrogridScenario
 
 __all__ = [
     "MAX_PROFILE_A",
+    "MicrogridRun",
+    "build_microgrid",
     "build_profiles",
-    "check_microgrid",
     "converter_setup",
     "histogram_percentile",
-    "run_microgrid",
 ]
 
 # Chunk of a converter-level run between two progress updates, s of simulated time, and at
@@ -137,12 +137,27 @@ def converter_setup(sc: MicrogridScenario):
     return params, gains, check_pi_stability(params, gains)
 
 
-def check_microgrid(sc: MicrogridScenario) -> None:
-    """Every check beyond the schema: the profiles load, are valid and cover the duration,
-    the current loop is stable (converter plant)."""
-    _checked_profiles(sc)
+@dataclass(frozen=True)
+class MicrogridRun:
+    """A microgrid scenario checked, its day's profiles built: `run` simulates the day with
+    the plant the scenario names (ideal converters, or converter + PI)."""
+
+    scenario: MicrogridScenario
+    profiles: DayProfiles
+    horizon_s: float
+
+    def run(self, progress: Callable[[float, float], None] | None = None) -> MicrogridResult:
+        run = _run_converter if self.scenario.simulation.plant == "converter" else _run_ideal
+        return run(self.scenario, self.profiles, progress)
+
+
+def build_microgrid(sc: MicrogridScenario) -> MicrogridRun:
+    """Every check beyond the schema (the profiles load, are valid and cover the duration;
+    the current loop is stable on the converter plant), then the run."""
+    prof = _checked_profiles(sc)
     if sc.simulation.plant == "converter":
         converter_setup(sc)
+    return MicrogridRun(sc, prof, sc.simulation.duration_s)
 
 
 def _circulating_steps(i_batt: np.ndarray) -> int:
@@ -219,15 +234,6 @@ def _result(
         consensus_tolerance=sc.consensus.consensus_tolerance,
         **{f"totals_{key}": value for key, value in totals.items()},
     )
-
-
-def run_microgrid(
-    sc: MicrogridScenario, progress: Callable[[float, float], None] | None = None
-) -> MicrogridResult:
-    """Simulate the scenario with the plant it names (ideal converters or converter + PI)."""
-    prof = _checked_profiles(sc)
-    run = _run_converter if sc.simulation.plant == "converter" else _run_ideal
-    return run(sc, prof, progress)
 
 
 def _run_ideal(

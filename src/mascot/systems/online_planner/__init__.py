@@ -5,26 +5,23 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mascot.specs.system import ProgressCallback, Runner, System
+from mascot.specs.system import Runner, System
 from mascot.systems.online_planner.result import CoverageResult
 from mascot.systems.online_planner.schema import OnlineCoverageScenario
 
 __all__ = ["SYSTEM"]
 
 
-def _check(sc: OnlineCoverageScenario) -> None:
-    from mascot.systems.online_planner.build import check_scenario
-
-    check_scenario(sc)
-
-
-def _simulate(sc: OnlineCoverageScenario, progress: ProgressCallback | None):
+def _build(sc: OnlineCoverageScenario):
     from mascot.systems.online_planner.build import build_coverage_mission
+
+    return build_coverage_mission(sc)
+
+
+def _metrics(sc: OnlineCoverageScenario, result) -> dict:
     from mascot.systems.online_planner.metrics import coverage_metrics
 
-    result = build_coverage_mission(sc).run(progress)
-    metrics = coverage_metrics(result, transient_s=sc.metrics.transient_s, cell_m=sc.planner.cell_m)
-    return result, metrics
+    return coverage_metrics(result, transient_s=sc.metrics.transient_s, cell_m=sc.planner.cell_m)
 
 
 def _plot(sc: OnlineCoverageScenario, result, folder: Path) -> None:
@@ -51,10 +48,9 @@ SYSTEM = System(
     chapter="5",
     schema=OnlineCoverageScenario,
     runner=Runner(
-        _check,
-        _simulate,
+        _build,
+        _metrics,
         _plot,
-        lambda sc: sc.simulation.max_time_s,
         result=CoverageResult,
         note=_note,
     ),

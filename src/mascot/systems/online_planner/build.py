@@ -90,11 +90,10 @@ def check_scenario(sc: OnlineCoverageScenario) -> np.ndarray | None:
 
 
 def build_coverage_mission(sc: OnlineCoverageScenario) -> Mission:
-    """Wire a ch. 5 mission from its scenario (raises ConfigError for geometric misfits)."""
-    if sc.planner.kind == "boustrophedon":
-        planner_area(sc)
-        return build_baseline_mission(sc)
+    """Wire a ch. 5 mission from its scenario (`check_scenario`'s checks made first)."""
     pos0 = check_scenario(sc)
+    if pos0 is None:  # the boustrophedon baseline
+        return build_baseline_mission(sc)
     area, pl, tan_half = planner_area(sc), sc.planner, _tan_half(sc)
     settings = PlannerSettings(
         dx_max=pl.dx_max_m, dy_max=pl.dy_max_m, l_thr=pl.l_thr_pct, h_thr=pl.h_thr_pct,

@@ -4,25 +4,23 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mascot.specs.system import ProgressCallback, Runner, System
+from mascot.specs.system import Runner, System
 from mascot.swarm.leader_follower.result import LeaderFollowerResult
 from mascot.systems.path_nmpc.schema import SwarmPathScenario
 
 __all__ = ["SYSTEM"]
 
 
-def _check(sc: SwarmPathScenario) -> None:
-    from mascot.systems.path_nmpc.build import check_geometry
-
-    check_geometry(sc)
-
-
-def _simulate(sc: SwarmPathScenario, progress: ProgressCallback | None):
-    from mascot.swarm.leader_follower.metrics import leader_follower_metrics
+def _build(sc: SwarmPathScenario):
     from mascot.systems.path_nmpc.build import build_swarm_mission
 
-    result = build_swarm_mission(sc).run(progress)
-    return result, leader_follower_metrics(result, transient_s=sc.metrics.transient_s)
+    return build_swarm_mission(sc)
+
+
+def _metrics(sc: SwarmPathScenario, result) -> dict:
+    from mascot.swarm.leader_follower.metrics import leader_follower_metrics
+
+    return leader_follower_metrics(result, transient_s=sc.metrics.transient_s)
 
 
 def _plot(sc: SwarmPathScenario, result, folder: Path) -> None:
@@ -43,10 +41,9 @@ SYSTEM = System(
     chapter="4",
     schema=SwarmPathScenario,
     runner=Runner(
-        _check,
-        _simulate,
+        _build,
+        _metrics,
         _plot,
-        lambda sc: sc.simulation.max_time_s,
         result=LeaderFollowerResult,
         note=_note,
     ),
