@@ -14,16 +14,18 @@ import math
 import signal
 import sys
 import warnings
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import typer
-from rich.console import Console
+from rich import box
+from rich.console import Console, Group
 from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
+from rich.text import Text
 
 from mascot.errors import ConfigError
 from mascot.run.aggregate import flatten
@@ -207,16 +209,41 @@ def unit_of(key: str) -> str:
 
 
 SHOWN_ITEMS = 20  # a longer list (a per-agent list of 20 agents is the longest) is a series
+# A float this small against its key's scale is round-off (a charge balance of 8.6e-14 Ah, a
+# residual of 1e-16 A): it is shown as 0, metrics.json keeps the exact value.
+ROUND_OFF = 1e-9
 
 
-def shown(value: object) -> str:
+def _numbers(value: object) -> Iterator[float]:
+    if isinstance(value, float | int) and not isinstance(value, bool):
+        yield abs(float(value))
+    elif isinstance(value, list):
+        for item in value:
+            yield from _numbers(item)
+
+
+def unit_scales(rows: Iterable[tuple[str, object]]) -> dict[str, float]:
+    """The scale of each unit among (key, value) rows: the largest magnitude its keys take,
+    and at least 1 (of the unit), so a lone round-off value is still one."""
+    scales: dict[str, float] = {}
+    for key, value in rows:
+        unit = unit_of(key)
+        finite = [x for x in _numbers(value) if math.isfinite(x)]
+        scales[unit] = max([scales.get(unit, 1.0), *finite])
+    return scales
+
+
+def shown(value: object, scale: float = 1.0) -> str:
     """A metric value as a person reads it: fixed point with 4 significant digits where that
-    is readable, scientific notation otherwise, "-" for a missing value."""
+    is readable, scientific notation otherwise, "-" for a missing value, 0 for round-off
+    (below ROUND_OFF of `scale`, the key's scale: `unit_scales`)."""
     if value is None:
         return "-"
     if isinstance(value, bool) or isinstance(value, int | str):
         return str(value)
     if isinstance(value, float):
+        if abs(value) < ROUND_OFF * scale:
+            return "0"
         rounded = float(f"{value:.4g}")  # 0.99999 is shown as 1.000, not 1.0000
         if rounded == 0 or not math.isfinite(rounded):
             return f"{rounded:g}"
@@ -230,8 +257,15 @@ def shown(value: object) -> str:
         if len(value) > SHOWN_ITEMS:  # a time series: its length and ends, the rest on file
             return (f"{len(value)} values, {shown(value[0])} ... {shown(value[-1])} "
                     "(metrics.json)")  # fmt: skip
-        return "[" + ", ".join(shown(v) for v in value) + "]"
+        return "[" + ", ".join(shown(v, scale) for v in value) + "]"
     return str(value)
+
+
+def shown_rows(rows: list[tuple[str, object]]) -> list[str]:
+    """`shown` of each (key, value), round-off judged against the scale of the key's unit
+    among these rows."""
+    scales = unit_scales(rows)
+    return [shown(value, scales[unit_of(key)]) for key, value in rows]
 
 
 def summary_table(metrics: dict) -> Table:
@@ -241,8 +275,8 @@ def summary_table(metrics: dict) -> Table:
     table.add_column("metric", no_wrap=True, min_width=max(len(k) for k, _ in rows))
     table.add_column("value", justify="right", overflow="fold")
     table.add_column("unit")
-    for key, value in rows:
-        table.add_row(key, shown(value), unit_of(key))
+    for (key, _), text in zip(rows, shown_rows(rows), strict=True):
+        table.add_row(key, text, unit_of(key))
     return table
 
 
@@ -440,33 +474,44 @@ def reproduce(
     out.print(f"report in {escape(str(report))}", highlight=False, soft_wrap=True)
 
 
-def sweep_table(sweep: Sweep, result: SweepResult) -> Table:
-    """Mean and std of every metric at every point, one row each (grouped by metric), so
-    the table stays narrow however many metrics and points there are."""
-    keys = sweep.keys
-    title = f"{sweep.spec.name}: {len(sweep.seeds)} runs per point"
-    table = Table(title=escape(title), show_header=True, header_style="bold")
-    table.add_column("metric", no_wrap=True)
-    for key in keys or ["point"]:
-        table.add_column(escape(key), justify="right", no_wrap=True, min_width=len(key))
-    for name in ("mean", "std", "n"):
-        table.add_column(name, justify="right", no_wrap=True)
-    table.add_column("unit")
+NARROWEST = 80  # columns: the terminal the tables are made to fit
+
+
+def sweep_table(sweep: Sweep, result: SweepResult) -> Group:
+    """Mean and std of every metric at every point: a heading, then one table per metric (its
+    name the title), a row per point. Split by metric, a table's width does not grow with the
+    metric names, so at 80 columns numbers and units stay whole; the runs a mean is over get
+    a column only when some point lost runs (else the heading says every one finished)."""
     metrics = list(result.rows[0].stats) if result.rows else []
+    scales = unit_scales([(m, row.stats[m].mean) for m in metrics for row in result.rows])
+    lost = any(row.stats[m].n != len(row.labels) for m in metrics for row in result.rows)
+    names = sweep.keys or ["point"]
+    points = [[shown(row.values[k]) for k in sweep.keys] or ["base"] for row in result.rows]
+    widths = [max(len(p[i]) for p in points) for i in range(len(names))]
+    numbers = 4 * 10  # mean, std, n, unit: "-1.234e+05" at most
+    if sum(map(max, widths, map(len, names))) + numbers + 2 * len(names) + 10 <= NARROWEST:
+        headers = names
+    else:  # a key longer than its values wraps at its dots
+        headers = [
+            k if len(k) <= w else k.replace(".", ".\n") for k, w in zip(names, widths, strict=True)
+        ]
+    heading = f"{sweep.spec.name}: {len(sweep.seeds)} runs per point"
+    parts: list = [Text(heading if lost else f"{heading}, every one finished", style="bold")]
     for key in metrics:
-        for k, row in enumerate(result.rows):
+        unit = unit_of(key)
+        table = Table(title=escape(key), title_justify="left", show_header=True,
+                      header_style="bold", box=box.SIMPLE_HEAD, collapse_padding=True)  # fmt: skip
+        for header in headers:
+            table.add_column(escape(header), justify="right", no_wrap=True)
+        for name in ("mean", "std", *(["n"] if lost else []), "unit"):
+            table.add_column(name, justify="left" if name == "unit" else "right", no_wrap=True)
+        for row, values in zip(result.rows, points, strict=True):
             s = row.stats[key]
-            values = [shown(row.values[v]) for v in keys] or ["base"]
-            table.add_row(
-                escape(key) if k == 0 else "",
-                *(escape(v) for v in values),
-                shown(s.mean),
-                shown(s.std),
-                f"{s.n}/{len(row.labels)}",
-                unit_of(key),
-                end_section=k == len(result.rows) - 1,
-            )
-    return table
+            n = [f"{s.n}/{len(row.labels)}"] if lost else []
+            table.add_row(*(escape(v) for v in values), shown(s.mean, scales[unit]),
+                          shown(s.std, scales[unit]), *n, unit)  # fmt: skip
+        parts.append(table)
+    return Group(*parts)
 
 
 @app.command()

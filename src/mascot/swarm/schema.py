@@ -217,11 +217,11 @@ class AltitudeConfig(_Strict):
 
 class CameraConfig(_Strict):
     aperture_deg: Range(
-        0,
+        1,
         170,
         "deg",
-        "a camera's field of view; tan(phi/2) grows without bound at 180",
-        open_low=True,
+        "a camera's field of view, from a telephoto lens' 1 deg; tan(phi/2) grows without "
+        "bound at 180",
     ) = 90.0
 
 
