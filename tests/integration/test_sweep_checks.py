@@ -57,6 +57,21 @@ CASES = {
         False,
     ),
     "vary-empty-list": ([(VARY, "sensors.bits = []")], ("vary.sensors.bits:", "empty list"), False),
+    "vary-value-twice": (
+        [(VARY, "sensors.bits = [10, 12, 10]")],
+        ("vary.sensors.bits:", "10 is listed twice"),
+        False,
+    ),
+    "vary-table-value-twice": (
+        [(VARY, f"{VARY}\nbandwidth.hotspots = [[{{x_m = 1}}], [{{x_m = 1}}]]")],
+        ("vary.bandwidth.hotspots:", "listed twice"),
+        False,
+    ),
+    "set-empty-subtable": (
+        [(VARY, f"{VARY}\n[set.grid]")],
+        ("set.grid:", "an empty table sets nothing"),
+        False,
+    ),
     "seeds-over-cap": ([(SEEDS, "seeds = 1000000")], ("seeds:", "1,000,000", "10,000"), False),
     "runs-over-cap-by-seeds": (
         [(SEEDS, f"seeds = {MAX_SEEDS}")],

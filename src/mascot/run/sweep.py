@@ -7,8 +7,9 @@ the plan then goes through the study engine (`mascot.run.engine`), so a sweep re
 failures, and runs on local processes or a Dask cluster alike.
 
 Before the plan is built, the file alone is checked: an empty table or list under `[vary]`
-varies nothing and is refused, as is a sweep of more than `MAX_SEEDS` seeds or `MAX_RUNS`
-runs (counted from the lengths of the value lists, the product never built). Metric names
+varies nothing and is refused (so are an empty `[set]` table and a value listed twice under
+`[vary]`), as is a sweep of more than `MAX_SEEDS` seeds or `MAX_RUNS` runs (counted from the
+lengths of the value lists, the product never built). Metric names
 cannot be known from the file: a sweep that names `metrics` runs its first run alone (one
 per system, if the points span several) and refuses a name its metrics.json does not have
 before any other run starts (`check_metrics`).
@@ -125,24 +126,38 @@ def _set(data: dict[str, Any], key: str, value: Any, where: str) -> None:
     node[last] = value
 
 
-def _check_vary_tables(table: Any, where: str = "vary") -> None:
-    """Refuse an empty table (at any depth) or an empty list of values under [vary]: either
-    would vary nothing, and the sweep silently run one point. A value that is not a table is
-    left to the schema."""
+def _check_tables(table: Any, where: str) -> None:
+    """Refuse an empty table (at any depth) under [vary] or [set], an empty list of values
+    under [vary], or a value listed twice there: each would silently run fewer points, or the
+    same point twice, than the file reads. A value that is not a table is left to the schema."""
     if not isinstance(table, dict):
         return
     if not table:
-        alone = ", or leave [vary] out to run the base scenario alone" if where == "vary" else ""
-        raise ConfigError(f"{where}: an empty table varies nothing; give KEY = [values]{alone}")
+        vary = where.startswith("vary")
+        does, give = ("varies", "KEY = [values]") if vary else ("sets", "KEY = value")
+        alone = ""
+        if where == "vary":
+            alone = ", or leave [vary] out to run the base scenario alone"
+        elif where == "set":
+            alone = ", or leave [set] out"
+        raise ConfigError(f"{where}: an empty table {does} nothing; give {give}{alone}")
     for key, value in table.items():
         if isinstance(value, dict):
-            _check_vary_tables(value, f"{where}.{key}")
-        elif value == []:
+            _check_tables(value, f"{where}.{key}")
+        elif where.startswith("vary") and isinstance(value, list):
             dotted = f"{where}.{key}".removeprefix("vary.")
-            raise ConfigError(
-                f"vary.{dotted}: an empty list varies nothing; give one value or more, "
-                f"e.g. {dotted} = [a, b] under [vary]"
-            )
+            if not value:
+                raise ConfigError(
+                    f"vary.{dotted}: an empty list varies nothing; give one value or more, "
+                    f"e.g. {dotted} = [a, b] under [vary]"
+                )
+            seen = [json.dumps(v, sort_keys=True, default=str) for v in value]
+            twice = next((v for k, v in enumerate(value) if seen[k] in seen[:k]), None)
+            if twice is not None:
+                raise ConfigError(
+                    f"vary.{dotted}: {twice!r} is listed twice; each point would run twice "
+                    "with the same seeds (give more seeds for more runs per point)"
+                )
 
 
 def _check_size(spec: SweepFile) -> None:
@@ -195,8 +210,9 @@ def load_sweep(path: str | Path, overrides: list[str] | None = None) -> Sweep:
     data = read_toml(path, "sweep file")
     if data.get("kind") != "sweep":
         raise ConfigError(f"kind: {str(path)!r} is not a sweep file; run it with mascot run")
-    if "vary" in data:
-        _check_vary_tables(data["vary"])
+    for table in ("vary", "set"):
+        if table in data:
+            _check_tables(data[table], table)
     for table in ("vary", "set"):
         if isinstance(data.get(table), dict):
             data[table] = dict(flatten(data[table]))

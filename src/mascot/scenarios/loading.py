@@ -10,6 +10,8 @@ from __future__ import annotations
 import json
 import re
 import tomllib
+import typing
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -119,9 +121,63 @@ def _one_error(error: dict, data: dict[str, Any]) -> str:
     return f"{loc or 'scenario'}: {msg}{shown}"
 
 
-def format_errors(err: ValidationError, data: dict[str, Any]) -> str:
-    """Every validation error of `err` on one line, each naming its dotted key."""
-    return "; ".join(dict.fromkeys(_one_error(e, data) for e in err.errors()))
+def _members(annotation: Any) -> Iterator[type[BaseModel]]:
+    """The model classes of a (possibly Annotated, Optional) union annotation."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        yield annotation
+    for arg in typing.get_args(annotation):
+        yield from _members(arg)
+
+
+def _kinds_of(model: type[BaseModel], keys: list[str]) -> dict[str, set[str]]:
+    """{kind: its keys} of each member of the discriminated union (on `kind`) at the dotted
+    `keys` of `model`; {} if there is none there."""
+    node: type[BaseModel] | None = model
+    members: list[type[BaseModel]] = []
+    for part in keys:
+        field = node.model_fields.get(part) if node is not None else None
+        if field is None:
+            return {}
+        members = list(_members(field.annotation))
+        node = members[0] if len(members) == 1 else None
+    return {
+        m.model_fields["kind"].default: set(m.model_fields)
+        for m in members
+        if "kind" in m.model_fields
+    }
+
+
+def _foreign_keys(err: ValidationError, data: dict[str, Any], model: type[BaseModel]):
+    """Unknown keys that belong to another kind of their section (`path.x_start_m` left over
+    after `--set path.kind="road"`): {(section, kind, their kind): keys}, and the errors
+    that are not those."""
+    grouped: dict[tuple[str, str, str], list[str]] = {}
+    rest = []
+    for error in err.errors():
+        loc = [str(p) for p in error["loc"]]
+        section = _key_path(error["loc"][:-2], data).split(".") if len(loc) > 2 else []
+        kinds = _kinds_of(model, section) if error["type"] == "extra_forbidden" else {}
+        kind, key = (loc[-2], loc[-1]) if len(loc) >= 2 else ("", "")
+        owners = [k for k, keys in kinds.items() if key in keys and k != kind]
+        if kind in kinds and owners:
+            grouped.setdefault((".".join(section), kind, owners[0]), []).append(key)
+        else:
+            rest.append(error)
+    return grouped, rest
+
+
+def format_errors(
+    err: ValidationError, data: dict[str, Any], model: type[BaseModel] | None = None
+) -> str:
+    """Every validation error of `err` on one line, each naming its dotted key; keys left
+    over from another kind of their section (`model`'s unions) are named as such, once."""
+    grouped, rest = _foreign_keys(err, data, model) if model else ({}, err.errors())
+    said = [
+        f"{section}.kind = {kind!r} has no {', '.join(keys)}: they are keys of {section}.kind "
+        f"= {theirs!r}; remove them, or keep {section}.kind = {theirs!r}"
+        for (section, kind, theirs), keys in grouped.items()
+    ]
+    return "; ".join(dict.fromkeys([*said, *(_one_error(e, data) for e in rest)]))
 
 
 def validate(model: type[BaseModel], data: dict[str, Any], *, base_dir: Path | None = None):
@@ -135,7 +191,7 @@ def validate(model: type[BaseModel], data: dict[str, Any], *, base_dir: Path | N
         text = json.dumps(data, default=str)  # TOML dates become strings (and are then refused)
         return model.model_validate_json(text, strict=True, context={"base_dir": base_dir})
     except ValidationError as err:
-        raise ConfigError(format_errors(err, data)) from None
+        raise ConfigError(format_errors(err, data, model)) from None
 
 
 def read_toml(path: Path, what: str = "scenario file") -> dict[str, Any]:

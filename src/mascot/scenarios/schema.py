@@ -89,7 +89,7 @@ def check_run_length(max_time_s: float, ts_s: float, n_agents: int) -> None:
         raise ValueError(
             f"simulation.max_time_s: {max_time_s:g} s at simulation.ts_s = {ts_s:g} s is "
             f"{steps:.3g} steps of {n_agents} agents; a run keeps its trace in memory and may "
-            f"have at most {limit:,.0f} steps here (max_time_s <= {limit * ts_s:,.0f} s)"
+            f"have at most {limit:,.0f} steps here (max_time_s <= {limit * ts_s:,.4g} s)"
         )
 
 
