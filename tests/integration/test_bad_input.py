@@ -157,11 +157,15 @@ CASES = {
     "np-zero": Case(SCEN, CH4, ("nmpc.np=0",), words=("nmpc.np",)),
     # another path kind on a file of the sine path: its keys named as the sine path's, once
     "road-on-the-sine-file": Case(
-        SCEN, CH4, ('path.kind="road"',),
+        SCEN,
+        CH4,
+        ('path.kind="road"',),
         words=("path.kind = 'road' has no x_start_m, x_end_m", "keys of path.kind = 'sine'"),
     ),  # fmt: skip
     "lawnmower-on-the-figure-eight-file": Case(
-        SCEN, "ch6_expC_n5", ('path.kind="lawnmower"',),
+        SCEN,
+        "ch6_expC_n5",
+        ('path.kind="lawnmower"',),
         words=("path.kind = 'lawnmower' has no half_width_m", "path.kind = 'figure_eight'"),
     ),  # fmt: skip
     "nc-above-np": Case(SCEN, CH4, ("nmpc.nc=7",), words=("nmpc.nc", "np (5)", "got 7")),

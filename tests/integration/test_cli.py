@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import tomli_w
 from hypothesis import given
 from hypothesis import strategies as st
 from typer.testing import CliRunner
@@ -25,7 +26,7 @@ from mascot.apps.cli import app
 from mascot.errors import ConfigError
 from mascot.metrics.coverage import TIMING_KEYS
 from mascot.run.scenarios import load_scenario
-from mascot.scenarios.loading import apply_overrides
+from mascot.scenarios.loading import apply_overrides, read_toml
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 SCENARIO = EXPERIMENTS / "ch4_sine_n5.toml"
@@ -496,3 +497,23 @@ def test_the_first_microgrid_run_says_it_compiles(mascot_argv, cli_env, tmp_path
     again = subprocess.run(argv, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0, again.stderr
     assert "compiling" not in again.stderr
+
+
+def test_a_data_file_given_with_set_is_the_current_directorys(mascot_here, tmp_path):
+    """`--set profiles.file=...` on a shipped scenario names a file where the user is, not
+    beside the shipped file; in the scenario file itself it stays relative to that file."""
+    (tmp_path / "day.csv").write_text("time_s,demand_a,pv1,pv2,wind\n0,10,0,0,1\n86400,12,0,0,1\n")
+    sets = ["--set", 'profiles.source="file"', "--set", 'profiles.file="day.csv"']
+    proc = mascot_here("validate", "ch8_example1_day", *sets, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    proc = mascot_here("validate", "ch8_example1_day", *sets, cwd=elsewhere)
+    assert proc.returncode == 2 and str(elsewhere / "day.csv") in proc.stderr
+    data = read_toml(EXPERIMENTS / "ch8_example1_day.toml")
+    data["profiles"] |= {"source": "file", "file": "../day.csv"}
+    scenario = tmp_path / "sub" / "day.toml"
+    scenario.parent.mkdir()
+    scenario.write_text(tomli_w.dumps(data))
+    proc = mascot_here("validate", scenario, cwd=elsewhere)
+    assert proc.returncode == 0, proc.stderr

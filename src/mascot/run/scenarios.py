@@ -14,7 +14,7 @@ from pydantic import BaseModel
 
 from mascot.errors import ConfigError
 from mascot.run.registry import SCENARIO_MODELS
-from mascot.scenarios.loading import apply_overrides, read_toml, validate
+from mascot.scenarios.loading import apply_overrides, read_toml, set_keys, validate
 
 __all__ = [
     "DEFAULT_STRATEGY",
@@ -55,16 +55,22 @@ def scenario_model(data: dict[str, Any]) -> type[BaseModel]:
     return SCENARIO_MODELS[(kind, strategy)]
 
 
-def parse_scenario(data: dict[str, Any], *, base_dir: Path | None = None) -> BaseModel:
+def parse_scenario(
+    data: dict[str, Any],
+    *,
+    base_dir: Path | None = None,
+    set_keys: frozenset[str] = frozenset(),
+) -> BaseModel:
     """Validate a scenario dictionary into the model its `kind`/`strategy` select.
 
-    `base_dir` is the folder relative data-file paths in the scenario are resolved against.
+    `base_dir` is the folder relative data-file paths in the scenario are resolved against,
+    but those of `set_keys` (given on the command line), which are the current directory's.
     """
-    return validate(scenario_model(data), data, base_dir=base_dir)
+    return validate(scenario_model(data), data, base_dir=base_dir, set_keys=set_keys)
 
 
 def load_scenario(path: str | Path, overrides: list[str] | None = None) -> BaseModel:
     """Read, override and validate a TOML scenario file."""
     path = Path(path)
-    data = read_toml(path)
-    return parse_scenario(apply_overrides(data, overrides or []), base_dir=path.parent)
+    data = apply_overrides(read_toml(path), overrides or [])
+    return parse_scenario(data, base_dir=path.parent, set_keys=set_keys(overrides))

@@ -43,7 +43,7 @@ from mascot.run.engine import (
 )
 from mascot.run.scenarios import parse_scenario
 from mascot.scenarios.files import named_scenarios
-from mascot.scenarios.loading import apply_overrides, read_toml, validate
+from mascot.scenarios.loading import apply_overrides, read_toml, set_keys, validate
 from mascot.scenarios.sweep_schema import MAX_RUNS, MAX_SEEDS, SweepFile
 from mascot.seeds import child_seeds
 from mascot.specs.plan import RunSpec, product_points
@@ -249,7 +249,7 @@ def load_sweep(path: str | Path, overrides: list[str] | None = None) -> Sweep:
                 _set(run, key, value, f"vary.{key}")
             run["seed"] = seed
             try:
-                sc = parse_scenario(run, base_dir=base.parent)
+                sc = parse_scenario(run, base_dir=base.parent, set_keys=set_keys(overrides))
                 runner_for(sc).check(sc)
             except ConfigError as err:
                 raise ConfigError(f"point {point_name(point)} (run {label}): {err}") from None

@@ -24,6 +24,7 @@ from mascot.scenarios.files import read_text_file
 __all__ = [
     "apply_overrides",
     "format_errors",
+    "set_keys",
     "load_as",
     "read_toml",
     "scenario_to_toml",
@@ -180,16 +181,25 @@ def format_errors(
     return "; ".join(dict.fromkeys([*said, *(_one_error(e, data) for e in rest)]))
 
 
-def validate(model: type[BaseModel], data: dict[str, Any], *, base_dir: Path | None = None):
+def validate(
+    model: type[BaseModel],
+    data: dict[str, Any],
+    *,
+    base_dir: Path | None = None,
+    set_keys: frozenset[str] = frozenset(),
+):
     """Validate TOML data into `model` with strict types, or raise a one-line ConfigError.
 
     Strict means a boolean is not a number, 5.0 is not a count and "yes" is not a boolean;
     the data goes through JSON so TOML arrays fill tuple fields. Non-finite numbers are
-    rejected by the models themselves (`allow_inf_nan=False`).
+    rejected by the models themselves (`allow_inf_nan=False`). The validators see `base_dir`
+    (the scenario file's folder) and `set_keys` (the dotted keys given with --set, whose
+    relative paths are the current directory's) in their context.
     """
+    context = {"base_dir": base_dir, "set_keys": set_keys}
     try:
         text = json.dumps(data, default=str)  # TOML dates become strings (and are then refused)
-        return model.model_validate_json(text, strict=True, context={"base_dir": base_dir})
+        return model.model_validate_json(text, strict=True, context=context)
     except ValidationError as err:
         raise ConfigError(format_errors(err, data, model)) from None
 
@@ -204,11 +214,16 @@ def read_toml(path: Path, what: str = "scenario file") -> dict[str, Any]:
         raise ConfigError(f"{what} {str(path)!r}: invalid TOML ({err})") from None
 
 
+def set_keys(overrides: list[str] | None) -> frozenset[str]:
+    """The dotted keys of --set overrides."""
+    return frozenset(item.partition("=")[0].strip() for item in overrides or [])
+
+
 def load_as(model: type[BaseModel], path: str | Path, overrides: list[str] | None = None):
     """Read, override and validate a TOML file as `model` (a system reading its own files)."""
     path = Path(path)
     data = apply_overrides(read_toml(path), overrides or [])
-    return validate(model, data, base_dir=path.parent)
+    return validate(model, data, base_dir=path.parent, set_keys=set_keys(overrides))
 
 
 def scenario_to_toml(scenario: BaseModel) -> str:

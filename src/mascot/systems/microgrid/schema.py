@@ -198,9 +198,13 @@ class Profiles(_Strict):
     @field_validator("file")
     @classmethod
     def _relative_to_scenario(cls, value: str, info: ValidationInfo) -> str:
-        """A relative path is relative to the scenario file's folder (when loaded from one);
-        made absolute without following links (a link loop is the reader's to report)."""
-        base = (info.context or {}).get("base_dir")
+        """A relative path is relative to the scenario file's folder (when loaded from one),
+        or to the current directory when it was given with --set; made absolute without
+        following links (a link loop is the reader's to report)."""
+        context = info.context or {}
+        base = context.get("base_dir")
+        if "profiles.file" in context.get("set_keys", ()):
+            base = Path.cwd()
         if value and base is not None and not Path(value).is_absolute():
             return os.path.abspath(Path(base) / value)
         return value
