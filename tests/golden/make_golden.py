@@ -19,14 +19,20 @@ The ch. 4 traces were rewritten twice since, each time on purpose:
   one machine reproduces tests nothing. A third ch. 4 trace starts the followers 4.2 m from the
   leader, so the safety filter acts in it. The ch. 7 traces did not change (its loop is
   contractive) and stay 30 s long.
+
+The ch. 6 traces (10 s of experiments A and B, event-triggered) were made in issue 18 by the
+code before `formation.feedforward` existed (commit 1c72898's agents and NMPC): with the
+key off, the closed loop must be that one.
 """
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 
 from mascot.run.scenarios import load_scenario
 from mascot.scenarios.files import EXPERIMENTS_DIR
+from mascot.systems.et_dmpc.build import build_mission
 from mascot.systems.grid.build import build_grid_mission
 from mascot.systems.path_nmpc.build import build_swarm_mission
 
@@ -34,7 +40,17 @@ HERE = Path(__file__).parent
 
 # name -> (scenario, overrides, builder, fields kept)
 CH4_FIELDS = ("positions", "inputs", "z_ref", "recovery", "safety_active", "solver_failed")
+CH6_FIELDS = ("positions", "inputs", "broadcast")
+
+
+def ch6_10s(sc):
+    """The first 10 s (100 steps) of a ch. 6 mission."""
+    return dataclasses.replace(build_mission(sc), steps=100, horizon_s=None)
+
+
 GOLDEN = {
+    "ch6_expA_n5_10s": ("ch6_expA_n5.toml", [], ch6_10s, CH6_FIELDS),
+    "ch6_expB_n5_10s": ("ch6_expB_n5.toml", [], ch6_10s, CH6_FIELDS),
     "ch4_sine_n5_10s": (
         "ch4_sine_n5.toml",
         ["simulation.max_time_s=10"],

@@ -155,6 +155,12 @@ CASES = {
         words=("path.waypoints_m",),
     ),  # fmt: skip
     "np-zero": Case(SCEN, CH4, ("nmpc.np=0",), words=("nmpc.np",)),
+    "et-feedforward-not-a-bool": Case(
+        SCEN, CH6, ("formation.feedforward=1",), words=("formation.feedforward",)
+    ),
+    "et-padding-unknown": Case(
+        SCEN, CH6, ('comm.padding="linear"',), words=("comm.padding", "hold", "extrapolate")
+    ),
     # another path kind on a file of the sine path: its keys named as the sine path's, once
     "road-on-the-sine-file": Case(
         SCEN,

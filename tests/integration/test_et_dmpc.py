@@ -1,6 +1,8 @@
 """Ch. 6 missions end to end (systems.et_dmpc): the protocol's guarantees, determinism, the
 agent boundary, the traffic count, and the safety and velocity bounds the thesis states."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 import shapely
@@ -238,3 +240,42 @@ def test_a_polygon_the_lanes_do_not_fit_is_refused(vertices, sets, words):
         check_scenario(sc)
     assert str(err.value).startswith("area.vertices: ")
     assert all(w in str(err.value) for w in words)
+
+
+def _cruise_deviation(*sets: str) -> np.ndarray:
+    """e(k) (6.15) of every agent's new plan against its own plan of the step before, shifted
+    once (6.14): 10 s of cruise on the first lane of experiment B (steps 50-150, after the
+    start), every agent broadcasting at every step."""
+    sc = load_scenario(EXPERIMENTS_DIR / "ch6_expB_n5.toml", ['comm.protocol="time"', *sets])
+    result = dataclasses.replace(build_mission(sc), steps=150, horizon_s=None).run()
+    speed = np.linalg.norm(result.velocities[50:, 0, :2], axis=-1)
+    assert np.all(np.abs(speed - 0.7) < 1e-3)  # the leader cruises at the path's 0.7 m/s
+    return result.deviation[50:]
+
+
+def test_a_cruising_plan_shifted_once_is_still_the_plan_with_feedforward():
+    """With velocity references along the horizon (`formation.feedforward`) and the shift
+    padded by dead reckoning, a cruising plan does not brake at its end: shifted one step it
+    is the next plan, far below eps = 0.05. The printed reading (zero velocity reference,
+    (6.9)) brakes, and its plans are off by 0.035-0.05 after a single shift."""
+    chosen = _cruise_deviation("formation.feedforward=true", 'comm.padding="extrapolate"')
+    printed = _cruise_deviation("formation.feedforward=false", 'comm.padding="hold"')
+    assert chosen.max() < 0.05 / 100
+    assert np.median(printed[:, 0]) > 0.03 and np.median(printed[:, 1:]) > 0.045
+
+
+def test_feedforward_moves_a_followers_reference_with_the_leader():
+    """A follower's velocity reference is the leader's broadcast velocity (plus its offset's
+    rate): on the straight lane, 0.7 m/s along x at every stage, and with dead-reckoned
+    padding its position reference moves at that speed; without it, zero."""
+    sets = ["formation.feedforward=true", 'comm.padding="extrapolate"']
+    sc = load_scenario(EXPERIMENTS_DIR / "ch6_expB_n5.toml", sets)
+    mission = build_mission(sc)
+    dataclasses.replace(mission, steps=60, horizon_s=None).run()
+    follower = mission.agents[1]
+    pos, vel = follower._reference(6.0, 60, np.zeros(3))
+    np.testing.assert_allclose(vel[:, 0], 0.7, atol=1e-3)
+    np.testing.assert_allclose(vel[:, 1:], 0.0, atol=1e-3)
+    np.testing.assert_allclose(np.diff(pos[1:, 0]) / sc.simulation.ts_s, 0.7, atol=1e-3)
+    follower.feedforward = False
+    assert not follower._reference(6.0, 60, np.zeros(3))[1].any()

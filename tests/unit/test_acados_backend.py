@@ -53,7 +53,7 @@ def stage_params(step: int, k: int = 2) -> np.ndarray:
     t = 0.1 * (step + np.arange(H + 1))
     ref = np.column_stack([0.7 * t + 2.5, np.zeros(H + 1), np.full(H + 1, 2.0)])
     others = np.stack([np.tile(NEIGHBOUR, (H + 1, 1))] + [np.full((H + 1, 3), FAR_M)] * (k - 1))
-    return StageParams(k).pack(ref, 3.0, 0.8, D_MIN, others)
+    return StageParams(k).pack(ref, 0 * ref, 3.0, 0.8, D_MIN, others)
 
 
 def closed_loop(solver, steps: int = 100):

@@ -28,7 +28,7 @@ def params(k: int, *, t0: float = 0.0, ref_y: float = 0.0, others_y=None, b: flo
     ys = [2.5 * (j + 1) for j in range(k)] if others_y is None else others_y
     others = np.stack([np.column_stack([0.7 * t, np.full(H + 1, y), np.full(H + 1, 2.5)])
                        for y in ys])  # fmt: skip
-    return StageParams(k).pack(ref, 3.0, b, 2.0, others)
+    return StageParams(k).pack(ref, 0 * ref, 3.0, b, 2.0, others)
 
 
 def test_the_condensed_prediction_is_the_plant_model():
@@ -87,7 +87,7 @@ def test_collision_constraint_holds_when_it_can():
     model = VelocityLag(0.1, 0.3)
     closest = np.inf
     for _ in range(80):
-        p = StageParams(1).pack(still, 2.5, 1.0, 2.0, still[None])
+        p = StageParams(1).pack(still, 0 * still, 2.5, 1.0, 2.0, still[None])
         sol = solver.solve(x, p)
         x = np.concatenate([model.step(x[:6], sol.inputs[0]), sol.inputs[0]])
         closest = min(closest, np.linalg.norm(x[:3] - still[0]))
@@ -102,10 +102,13 @@ def test_absent_neighbours_do_not_constrain():
     ref = np.column_stack([0.7 * t, np.zeros(H + 1), np.full(H + 1, 2.5)])
     near = np.column_stack([0.7 * t, np.full(H + 1, 2.5), np.full(H + 1, 2.5)])
     one = OcpSolver(dmpc_ocp(settings(1)), "rti").solve(
-        x0, StageParams(1).pack(ref, 2.5, 1.0, 2.0, near[None])
+        x0, StageParams(1).pack(ref, 0 * ref, 2.5, 1.0, 2.0, near[None])
     )
     two = OcpSolver(dmpc_ocp(settings(2)), "rti").solve(
-        x0, StageParams(2).pack(ref, 2.5, 1.0, 2.0, np.stack([near, np.full_like(near, FAR_M)]))
+        x0,
+        StageParams(2).pack(
+            ref, 0 * ref, 2.5, 1.0, 2.0, np.stack([near, np.full_like(near, FAR_M)])
+        ),
     )
     np.testing.assert_allclose(one.states, two.states, atol=1e-8)
 
@@ -138,7 +141,7 @@ def test_bandwidth_constraint_pulls_altitude_down():
     x = np.array([0.0, 0.0, 4.0, 0, 0, 0, 0, 0, 0])
     hold = np.tile([0.0, 0.0, 4.0], (H + 1, 1))
     for _ in range(100):
-        p = StageParams(1).pack(hold, 0.5, 0.2, 2.0, np.full((1, H + 1, 3), FAR_M))
+        p = StageParams(1).pack(hold, 0 * hold, 0.5, 0.2, 2.0, np.full((1, H + 1, 3), FAR_M))
         u = solver.solve(x, p).inputs[0]
         x = np.concatenate([model.step(x[:6], u), u])
     assert 2.0 < z_star < 2.3
@@ -161,7 +164,7 @@ def test_hard_state_boxes_of_the_stage_form_hold_in_the_condensed_plan():
     x0 = np.array([0.0, 0.0, 2.5, 0, 0, 0, 0, 0, 0])
     low = np.tile([0.0, 0.0, 0.5], (H + 1, 1))
     sol = OcpSolver(ocp, "rti").solve(
-        x0, StageParams(1).pack(low, 0.5, 1.0, 2.0, np.full((1, H + 1, 3), FAR_M))
+        x0, StageParams(1).pack(low, 0 * low, 0.5, 1.0, 2.0, np.full((1, H + 1, 3), FAR_M))
     )
     assert sol.success
     assert sol.states[1:, 2].min() >= 2.4 - 1e-8  # the QP's tolerance

@@ -5,12 +5,20 @@ band (6.7e) (soft, heavily penalised), soft pairwise collision constraints again
 neighbour's assumed trajectory ||p_l - p_j,l||^2 >= d_min^2 - s (6.12) with an L1 + L2 slack
 penalty, and one of two nonlinear least-squares costs (6.9):
 
-- standard (experiments B, C), residual (6.8): y = [p - p_ref, v, u, Delta u] (12), weights
-  diag(Q_p, Q_v, R, S); terminal [p - p_ref, v] weighted gamma_e diag(Q_p, Q_v);
+- standard (experiments B, C), residual (6.8): y = [p - p_ref, v - v_ref, u - v_ref, Delta u]
+  (12), weights diag(Q_p, Q_v, R, S); terminal [p - p_ref, v - v_ref] weighted
+  gamma_e diag(Q_p, Q_v);
 - bandwidth-aware (experiment A), residual (6.10): y = [p_x - r_x, p_y - r_y, p_z - H(b),
-  p_z - z_cov, v, u, Delta u, s_bw] (14) with weights w_xy, w_z, w_cov, Q_v, R, S, w_bw, and the
-  soft bandwidth-altitude constraint alpha_b p_z^2 - b <= s_bw, s_bw >= 0 (6.11); terminal the
-  first seven entries, weighted gamma_e.
+  p_z - z_cov, v - v_ref, u - v_ref, Delta u, s_bw] (14) with weights w_xy, w_z, w_cov, Q_v, R,
+  S, w_bw, and the soft bandwidth-altitude constraint alpha_b p_z^2 - b <= s_bw, s_bw >= 0
+  (6.11); terminal the first seven entries, weighted gamma_e. The vertical velocity reference
+  is 0 here: the altitude tracks H(b), not the leader.
+
+y_ref of (6.9) is [p_ref; v_ref; v_ref; 0]: the thesis prints v_ref = 0 (the leader's
+y_ref = [p_bar; 0; 0; 0]), which makes every plan brake towards the end of its horizon;
+with a velocity reference along the horizon (the leader's path rate, a follower's from the
+leader's broadcast plan, `formation.feedforward`) the input reference is the same velocity,
+the steady state of the lag (6.3). v_ref = 0 is the printed reading, exactly.
 
 Written as a `StageOcp` (mascot.controllers.ocp), so every backend solves this one statement.
 Two reformulations, both exact:
@@ -21,9 +29,10 @@ Two reformulations, both exact:
   optimal value is max(0, alpha_b p_z^2 - b), so the residual entry is written as that hinge:
   the same cost, one input fewer per stage.
 
-Stage parameter p_l (layout `StageParams`): reference position (3), H(b) (1), measured
-bandwidth b (1), d_min^2 (1), the K neighbours' assumed positions (3 K). An absent neighbour
-(pruned, or not heard yet) is placed `FAR_M` away, where its constraint is inactive.
+Stage parameter p_l (layout `StageParams`): reference position (3), reference velocity (3),
+H(b) (1), measured bandwidth b (1), d_min^2 (1), the K neighbours' assumed positions (3 K).
+An absent neighbour (pruned, or not heard yet) is placed `FAR_M` away, where its constraint
+is inactive.
 """
 
 from __future__ import annotations
@@ -84,10 +93,11 @@ class StageParams:
 
     neighbours: int
     REF = slice(0, 3)
-    Z_BW = 3
-    BANDWIDTH = 4
-    D_MIN2 = 5
-    HEAD = 6
+    V_REF = slice(3, 6)
+    Z_BW = 6
+    BANDWIDTH = 7
+    D_MIN2 = 8
+    HEAD = 9
 
     @property
     def size(self) -> int:
@@ -96,16 +106,18 @@ class StageParams:
     def pack(
         self,
         ref: np.ndarray,
+        v_ref: np.ndarray,
         z_bw: float,
         bandwidth: float,
         d_min: float,
         others: np.ndarray,
     ) -> np.ndarray:
-        """(H+1, n_p) stage parameters from the reference positions (H+1, 3), H(b) m, b, the
-        inflated distance d_min m and the neighbours' positions (K, H+1, 3)."""
+        """(H+1, n_p) stage parameters from the reference positions and velocities (H+1, 3),
+        H(b) m, b, the inflated distance d_min m and the neighbours' positions (K, H+1, 3)."""
         n = len(ref)
         out = np.empty((n, self.size))
         out[:, self.REF] = ref
+        out[:, self.V_REF] = v_ref
         out[:, self.Z_BW] = z_bw
         out[:, self.BANDWIDTH] = bandwidth
         out[:, self.D_MIN2] = d_min * d_min
@@ -123,22 +135,23 @@ def dmpc_ocp(cfg: DmpcSettings) -> StageOcp:
     u = ca.SX.sym("u", 3)
     p = ca.SX.sym("p", layout.size)
     pos, vel, u_prev = x[0:3], x[3:6], x[6:9]
-    ref = p[layout.REF]
+    ref, v_ref = p[layout.REF], p[layout.V_REF]
     x_next = ca.vertcat(lag.step_casadi(x[0:6], u), u)
     du = u - u_prev
     if cfg.bandwidth_aware:
         z = pos[2]
+        v_ref = ca.vertcat(v_ref[0], v_ref[1], 0.0)
         tracking = ca.vertcat(
-            pos[0] - ref[0], pos[1] - ref[1], z - p[layout.Z_BW], z - cfg.z_cov, vel
+            pos[0] - ref[0], pos[1] - ref[1], z - p[layout.Z_BW], z - cfg.z_cov, vel - v_ref
         )
         w_track = [cfg.w_xy, cfg.w_xy, cfg.w_z, cfg.w_cov, cfg.q_v, cfg.q_v, cfg.q_v]
         s_bw = ca.fmax(0.0, cfg.alpha_b * z * z - p[layout.BANDWIDTH])
-        y = ca.vertcat(tracking, u, du, s_bw)
+        y = ca.vertcat(tracking, u - v_ref, du, s_bw)
         w = [*w_track, *[cfg.r] * 3, *[cfg.s] * 3, cfg.w_bw]
     else:
-        tracking = ca.vertcat(pos - ref, vel)
+        tracking = ca.vertcat(pos - ref, vel - v_ref)
         w_track = [cfg.q_p] * 3 + [cfg.q_v] * 3
-        y = ca.vertcat(tracking, u, du)
+        y = ca.vertcat(tracking, u - v_ref, du)
         w = [*w_track, *[cfg.r] * 3, *[cfg.s] * 3]
     d_min2 = p[layout.D_MIN2]
     h = [

@@ -5,7 +5,7 @@ Each drone is one agent with one exchange round per step. At step k it
 1. stores the plans that reached it in its `SharedKnowledge` (6.13);
 2. forward-shifts every neighbour's last plan to step k (6.14): their assumed trajectories;
 3. solves its local NMPC (6.7) around them (a follower tracks the leader's assumed
-   trajectory plus its formation offset, (6.5));
+   trajectory plus its formation offset, (6.5); with `feedforward`, also its velocity);
 4. computes the deviation e_i(k) of its new plan from the one the others assume (6.15), from
    its own copy of what it last broadcast, and decides by its protocol whether to broadcast;
 5. applies u*(k|k).
@@ -78,7 +78,10 @@ class DmpcAgent:
     solver: its NMPC (stage parameters laid out as `StageParams(slots)`); d_min: the inflated
     distance (6.17), m; offset(z_leader (H+1,)) -> (H+1, 3) m, the formation offset at the
     leader's assumed altitudes; radius: plan around only the (at most `slots`) nearest agents
-    assumed within it, m (None: everyone); v_max: the command bound (6.7d), m/s.
+    assumed within it, m (None: everyone); v_max: the command bound (6.7d), m/s; feedforward:
+    the velocity (and input) reference along the horizon is the rate of the position
+    reference (the leader's path; for a follower the leader's assumed plan's velocities and
+    its offset's rate), else 0 as (6.9) prints it.
     """
 
     def __init__(
@@ -97,6 +100,7 @@ class DmpcAgent:
         offset: Callable[[np.ndarray], np.ndarray] | None = None,
         radius: float | None = None,
         v_max: float = np.inf,
+        feedforward: bool = False,
     ) -> None:
         if (reference is None) == (index == 0):
             raise ValueError("the leader (index 0), and only it, has a reference trajectory")
@@ -113,6 +117,7 @@ class DmpcAgent:
         self.offset = offset
         self.radius = radius
         self.v_max = v_max
+        self.feedforward = feedforward
         self._others = [j for j in range(n_agents) if j != index]
         self._far = np.full((horizon + 1, 3), FAR_M)
         v = np.full(3, v_max)
@@ -152,14 +157,25 @@ class DmpcAgent:
             others[slot] = p
         return [j for j, _ in known], others
 
-    def _reference(self, t: float, k: int, here: np.ndarray) -> np.ndarray:
-        """Reference positions at stages 0..H, (H+1, 3) m."""
+    def _reference(self, t: float, k: int, here: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Reference positions and velocities at stages 0..H, (H+1, 3) m and m/s."""
+        stages = self.horizon + 1
         if self.reference is not None:
-            return self.reference.positions(t + self.ts * np.arange(self.horizon + 1))
-        leader = self._assumed_positions(0, k)
-        if leader is None:  # not heard from the leader yet: hold position
-            return np.tile(here, (self.horizon + 1, 1))
-        return leader + self.offset(leader[:, 2])
+            if not self.feedforward:
+                ts = t + self.ts * np.arange(stages)
+                return self.reference.positions(ts), np.zeros((stages, 3))
+            # one stage either side, for the central difference of the path's rate
+            around = self.reference.positions(t + self.ts * np.arange(-1, stages + 1))
+            return around[1:-1], (around[2:] - around[:-2]) / (2.0 * self.ts)
+        if self.knowledge.last_broadcast(0) is None:  # not heard from the leader: hold still
+            return np.tile(here, (stages, 1)), np.zeros((stages, 3))
+        shifted = self.knowledge.assumed(0, k)
+        leader = np.vstack([shifted[:1], shifted])  # stage 0 repeats stage 1, as positions do
+        offset = self.offset(leader[:, 2])
+        if not self.feedforward:
+            return leader[:, :3] + offset, np.zeros((stages, 3))
+        rate = np.gradient(offset, self.ts, axis=0) if stages > 1 else 0.0 * offset
+        return leader[:, :3] + offset, leader[:, 3:6] + rate
 
     # ----------------------------------------------------------------------- step
     def _hello(self, k: int, state: np.ndarray) -> StepOutput:
@@ -182,9 +198,8 @@ class DmpcAgent:
         here = state[:3]
         planned, others = self._neighbours(k, here)
         z_bw = self.altitude_map(measurement.bandwidth)
-        params = self.layout.pack(
-            self._reference(t, k, here), z_bw, measurement.bandwidth, self.d_min, others
-        )
+        ref, v_ref = self._reference(t, k, here)
+        params = self.layout.pack(ref, v_ref, z_bw, measurement.bandwidth, self.d_min, others)
         start = time.perf_counter()
         sol = self.solver.solve(np.concatenate([state, self._u_prev]), params)
         solve_ms = 1e3 * (time.perf_counter() - start)

@@ -293,6 +293,7 @@ def build_mission(sc: EtDmpcScenario) -> Mission:
             offset=None if i == 0 else (lambda z, i=i: form.offset(i, z)),
             radius=c.radius_m,
             v_max=sc.nmpc.v_max_mps,
+            feedforward=sc.formation.feedforward,
         )
         for i in range(n)
     ]

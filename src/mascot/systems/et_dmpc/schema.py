@@ -78,10 +78,13 @@ class FormationConfig(_Strict):
     """Followers on a line through the leader, across the lanes (y), alternating sides.
 
     spacing "fixed": `spacing_m` apart; "fov": d_fov(z) = 2 z tan(fov/2) (1 - overlap/100)
-    at the leader's altitude (experiment A), never below `spacing_m`.
+    at the leader's altitude (experiment A), never below `spacing_m`. feedforward: every
+    agent's velocity and input references along the horizon are its position reference's
+    rate (the leader's path; a follower's from the leader's broadcast plan), not 0.
     """
 
     spacing: Literal["fixed", "fov"] = "fixed"
+    feedforward: bool = False
     spacing_m: Range(
         0, 100, "m", "2.5 m here; a camera swarm's footprints at most 100 m apart", open_low=True
     ) = 2.5
