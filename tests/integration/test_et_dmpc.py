@@ -6,6 +6,8 @@ import dataclasses
 import numpy as np
 import pytest
 import shapely
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
 
 from mascot.errors import ConfigError
 from mascot.planners.trajectories import lawnmower_lanes
@@ -279,3 +281,33 @@ def test_feedforward_moves_a_followers_reference_with_the_leader():
     np.testing.assert_allclose(np.diff(pos[1:, 0]) / sc.simulation.ts_s, 0.7, atol=1e-3)
     follower.feedforward = False
     assert not follower._reference(6.0, 60, np.zeros(3))[1].any()
+
+
+def _start_min_distance(name: str, *sets: str, steps: int = 100) -> float:
+    """The smallest pairwise distance over the first `steps` control steps (the start, where
+    the jittered drones settle into the formation), m."""
+    sc = load_scenario(EXPERIMENTS_DIR / f"{name}.toml", list(sets))
+    result = dataclasses.replace(build_mission(sc), steps=steps, horizon_s=None).run()
+    return float(min_distance_over_time(result).min())
+
+
+@settings(max_examples=30, deadline=None, derandomize=True)
+@given(
+    name=st.sampled_from(["ch6_expA_n5", "ch6_expB_n5", "ch6_expC_n5"]),
+    seed=st.integers(0, 10_000),
+    n=st.sampled_from([3, 5, 8]),
+    eps=st.sampled_from([0.0, 0.05, 0.2]),
+)
+@example(name="ch6_expC_n5", seed=29, n=5, eps=0.0)  # the start that dipped 7.7 um inside
+def test_planned_against_the_reachable_set_no_pair_comes_inside_d_safe(name, seed, n, eps):
+    """Zero tolerance: with stage 1 planned against each neighbour's reachable set, no pair
+    is ever closer than d_safe = 2 m, at eps = 0 (d_min = d_safe, no inflation) included."""
+    sets = (f"seed={seed}", f"swarm.n_agents={n}", f"comm.epsilon={eps}", "nmpc.reachable_set=true")
+    assert _start_min_distance(name, *sets) >= 2.0
+
+
+def test_against_the_assumed_plans_alone_two_new_plans_close_in_past_d_safe():
+    """The finding the reachable set answers (docs/thesis-notes.md, ch. 6): planned against
+    the neighbours' shifted plans only, C's seed 29 at eps = 0 goes 7.7 um inside d_safe."""
+    d = _start_min_distance("ch6_expC_n5", "seed=29", "comm.epsilon=0", steps=15)
+    assert 2.0 - 1e-5 < d < 2.0

@@ -109,18 +109,19 @@ class StageParams:
         v_ref: np.ndarray,
         z_bw: float,
         bandwidth: float,
-        d_min: float,
+        d_min: float | np.ndarray,
         others: np.ndarray,
     ) -> np.ndarray:
         """(H+1, n_p) stage parameters from the reference positions and velocities (H+1, 3),
-        H(b) m, b, the inflated distance d_min m and the neighbours' positions (K, H+1, 3)."""
+        H(b) m, b, the inflated distance d_min m (one, or one per stage) and the neighbours'
+        positions (K, H+1, 3)."""
         n = len(ref)
         out = np.empty((n, self.size))
         out[:, self.REF] = ref
         out[:, self.V_REF] = v_ref
         out[:, self.Z_BW] = z_bw
         out[:, self.BANDWIDTH] = bandwidth
-        out[:, self.D_MIN2] = d_min * d_min
+        out[:, self.D_MIN2] = np.square(d_min)
         out[:, self.HEAD :] = np.transpose(others, (1, 0, 2)).reshape(n, -1)
         return out
 

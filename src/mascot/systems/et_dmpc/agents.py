@@ -36,6 +36,7 @@ from mascot.communication.triggers import (
 )
 from mascot.controllers.formation_dmpc import FAR_M, StageParams
 from mascot.controllers.mpc import Mpc
+from mascot.models.dynamics import VelocityLag
 from mascot.planners.trajectories import Trajectory
 from mascot.runtime.agent import Post, Schedule, StepContext, StepOutput
 from mascot.runtime.messages import Message
@@ -81,7 +82,11 @@ class DmpcAgent:
     assumed within it, m (None: everyone); v_max: the command bound (6.7d), m/s; feedforward:
     the velocity (and input) reference along the horizon is the rate of the position
     reference (the leader's path; for a follower the leader's assumed plan's velocities and
-    its offset's rate), else 0 as (6.9) prints it.
+    its offset's rate), else 0 as (6.9) prints it; reachable: the model, given, plans stage 1
+    against each neighbour's reachable set at k + 1 (its state at k as assumed, any command
+    in the box: a ball of radius r around its free drift) at d_min + r, so a neighbour's new
+    plan, whatever it is, cannot close in past d_min in the next step (with exact shared
+    states: the plant is the model and the neighbour broadcast at k - 1).
     """
 
     def __init__(
@@ -101,6 +106,7 @@ class DmpcAgent:
         radius: float | None = None,
         v_max: float = np.inf,
         feedforward: bool = False,
+        reachable: VelocityLag | None = None,
     ) -> None:
         if (reference is None) == (index == 0):
             raise ValueError("the leader (index 0), and only it, has a reference trajectory")
@@ -118,6 +124,10 @@ class DmpcAgent:
         self.radius = radius
         self.v_max = v_max
         self.feedforward = feedforward
+        self.reachable = reachable
+        if reachable is not None:  # the farthest one step's command moves a drone at rest
+            push = reachable.step(np.zeros(6), np.array([v_max, v_max, v_max]))[:3]
+            self._reach_m = float(np.linalg.norm(push))
         self._others = [j for j in range(n_agents) if j != index]
         self._far = np.full((horizon + 1, 3), FAR_M)
         v = np.full(3, v_max)
@@ -153,9 +163,18 @@ class DmpcAgent:
         known = known[: self.layout.neighbours]
         others = np.empty((self.layout.neighbours, self.horizon + 1, 3))
         others[:] = self._far
-        for slot, (_, p) in enumerate(known):
+        for slot, (j, p) in enumerate(known):
             others[slot] = p
+            if self.reachable is not None and self.horizon >= 1:
+                others[slot, 1] = self._drift(j, k)
         return [j for j, _ in known], others
+
+    def _drift(self, j: int, k: int) -> np.ndarray:
+        """Agent j's position at k + 1 with a zero command from its state at k as assumed
+        (x_j(k | k_b); its announced state at the first step): the reachable set's centre."""
+        k_b = self.knowledge.last_broadcast(j)
+        state = self.knowledge.assumed(j, max(k - 1, k_b))[0]
+        return self.reachable.step(state, np.zeros(3))[:3]
 
     def _reference(self, t: float, k: int, here: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Reference positions and velocities at stages 0..H, (H+1, 3) m and m/s."""
@@ -199,7 +218,10 @@ class DmpcAgent:
         planned, others = self._neighbours(k, here)
         z_bw = self.altitude_map(measurement.bandwidth)
         ref, v_ref = self._reference(t, k, here)
-        params = self.layout.pack(ref, v_ref, z_bw, measurement.bandwidth, self.d_min, others)
+        d_min = np.full(self.horizon + 1, self.d_min)
+        if self.reachable is not None and self.horizon >= 1:
+            d_min[1] += self._reach_m  # stage 1 keeps d_min from the whole reachable set
+        params = self.layout.pack(ref, v_ref, z_bw, measurement.bandwidth, d_min, others)
         start = time.perf_counter()
         sol = self.solver.solve(np.concatenate([state, self._u_prev]), params)
         solve_ms = 1e3 * (time.perf_counter() - start)

@@ -294,6 +294,7 @@ def build_mission(sc: EtDmpcScenario) -> Mission:
             radius=c.radius_m,
             v_max=sc.nmpc.v_max_mps,
             feedforward=sc.formation.feedforward,
+            reachable=lag if sc.nmpc.reachable_set else None,
         )
         for i in range(n)
     ]

@@ -204,6 +204,9 @@ class EtNmpc(_Strict):
     collision_l2: Range(
         0, 1e6, "", "1000 here; above 1e6 the QP is ill-conditioned", open_low=True
     ) = 1000.0  # per m^4
+    # Stage 1 planned against each neighbour's reachable set at k + 1 (d_min + its radius)
+    # instead of its assumed plan: two new plans cannot close in past d_min in one step.
+    reachable_set: bool = False
     weights: EtWeights = EtWeights()
 
     @model_validator(mode="after")
