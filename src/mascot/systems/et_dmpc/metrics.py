@@ -8,7 +8,17 @@ import numpy as np
 from mascot.metrics.communication import communication_metrics
 from mascot.systems.et_dmpc.result import EtDmpcResult
 
-__all__ = ["comm_rate", "et_dmpc_metrics", "formation_rmse", "min_distance_over_time"]
+__all__ = [
+    "IN_FLIGHT_S",
+    "comm_rate",
+    "et_dmpc_metrics",
+    "formation_rmse",
+    "min_distance_over_time",
+]
+
+# The start transient: drones drawn within +-1 m of their slots (Sec. 6.6.3) settle into the
+# formation within it; the "in flight" metrics count the samples from here on.
+IN_FLIGHT_S = 5.0
 
 
 def comm_rate(result: EtDmpcResult) -> float:
@@ -16,10 +26,14 @@ def comm_rate(result: EtDmpcResult) -> float:
     return float(result.broadcast.mean())
 
 
-def formation_rmse(result: EtDmpcResult) -> float:
-    """RMSE of the followers' planar positions from p_1 + delta_i over all samples after the
-    initial one, m (Sec. 6.6.4; planar as (6.5) states the formation)."""
-    err = result.positions[1:, 1:, :2] - result.desired[1:, 1:, :2]
+def formation_rmse(result: EtDmpcResult, from_s: float = 0.0) -> float | None:
+    """RMSE of the followers' planar positions from p_1 + delta_i over the samples after the
+    initial one and from `from_s` on (None if there are none), m (Sec. 6.6.4; planar as (6.5)
+    states the formation)."""
+    keep = (result.time > 0) & (result.time >= from_s - 1e-9)
+    if not keep.any():
+        return None
+    err = result.positions[keep, 1:, :2] - result.desired[keep, 1:, :2]
     return float(np.sqrt(np.mean(np.sum(err**2, axis=-1))))
 
 
@@ -40,6 +54,8 @@ def _per_second_min(d: np.ndarray, ts: float) -> list[float]:
 def et_dmpc_metrics(result: EtDmpcResult) -> dict[str, object]:
     """Metrics of one mission (see docs/scenarios.md for each key)."""
     d = min_distance_over_time(result)
+    in_flight = result.time >= IN_FLIGHT_S - 1e-9
+    leader_err = result.positions[1:, 0, :2] - result.reference[1:, :2]
     solve = result.solve_ms.ravel()
     trig = result.trigger_ms.ravel()
     broadcasts = result.broadcast.sum(axis=0)
@@ -53,10 +69,13 @@ def et_dmpc_metrics(result: EtDmpcResult) -> dict[str, object]:
         "broadcasts": {"per_agent": broadcasts.tolist(), "total": int(broadcasts.sum())},
         "trigger_rate_per_agent": (broadcasts / max(result.steps, 1)).tolist(),
         "formation_rmse_m": formation_rmse(result),
-        "leader_tracking_rmse_m": float(
-            np.sqrt(np.mean(np.sum((result.positions[1:, 0] - result.reference[1:]) ** 2, -1)))
-        ),
+        "formation_rmse_in_flight_m": formation_rmse(result, IN_FLIGHT_S),
+        # planar: the leader follows its path in 2D (Sec. 6.3), its altitude is H(b)'s or
+        # the path's, per cost
+        "leader_tracking_rmse_m": float(np.sqrt(np.mean(np.sum(leader_err**2, -1)))),
         "min_distance_m": float(d.min()),
+        "min_distance_in_flight_m": float(d[in_flight].min()) if in_flight.any() else None,
+        "in_flight_from_s": IN_FLIGHT_S,
         "min_distance_per_second_m": _per_second_min(d, result.ts_s),
         "safety_distance_m": float(result.d_safe_m),
         "safety_margin_m": float(d.min() - result.d_safe_m),

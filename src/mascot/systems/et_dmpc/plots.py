@@ -13,7 +13,7 @@ from matplotlib.patches import Polygon
 
 from mascot.plots.files import save_figures
 from mascot.plots.swarm import agent_colors
-from mascot.systems.et_dmpc.metrics import min_distance_over_time
+from mascot.systems.et_dmpc.metrics import IN_FLIGHT_S, min_distance_over_time
 from mascot.systems.et_dmpc.result import EtDmpcResult
 
 __all__ = [
@@ -103,19 +103,30 @@ def plot_trigger_heatmap(result: EtDmpcResult) -> Figure:
 
 
 def plot_deviation(result: EtDmpcResult) -> Figure:
-    """e_i(k) of (6.15) per agent against the threshold epsilon."""
+    """e_i(k) of (6.15) per agent against the threshold epsilon. The axis is scaled to the
+    flight after the start transient: the first plans, measured against the announced hover
+    (a normaliser near 0), reach 1e6 and would flatten the rest; how high they go is noted."""
     fig = Figure(figsize=(9.0, 4.0), layout="constrained")
     ax = fig.add_subplot()
     t = result.time[:-1]
+    e = np.where(np.isfinite(result.deviation), result.deviation, np.nan)
     for i, c in enumerate(agent_colors(result.n_agents)):
-        e = np.where(np.isfinite(result.deviation[:, i]), result.deviation[:, i], np.nan)
-        ax.plot(t, e, color=c, linewidth=0.8, label=_label(i))
+        ax.plot(t, e[:, i], color=c, linewidth=0.8, label=_label(i))
     if result.protocol == "event":
         ax.axhline(result.epsilon, color="k", linestyle="--", label=f"eps = {result.epsilon:g}")
     ax.set_yscale("log")
+    flight = e[t >= IN_FLIGHT_S]
+    shown = flight[np.isfinite(flight) & (flight > 0)]
+    if shown.size:
+        top = 3.0 * max(float(shown.max()), result.epsilon)
+        ax.set_ylim(max(float(shown.min()) / 3.0, 1e-12), top)
+        start = float(np.nanmax(e[t < IN_FLIGHT_S], initial=0.0))
+        if start > top:
+            note = f"start (t < {IN_FLIGHT_S:g} s): up to {start:.2g}, off the axis"
+            ax.annotate(note, xy=(0.01, 0.97), xycoords="axes fraction", va="top", fontsize=8)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("deviation e_i(k)")
-    ax.legend(fontsize=8, ncol=2)
+    ax.legend(fontsize=8, ncol=2, loc="lower right")
     return fig
 
 
