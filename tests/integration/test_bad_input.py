@@ -158,6 +158,9 @@ CASES = {
     "et-feedforward-not-a-bool": Case(
         SCEN, CH6, ("formation.feedforward=1",), words=("formation.feedforward",)
     ),
+    "et-start-margin-negative": Case(
+        SCEN, CH6, ("swarm.start_margin_m=-0.1",), words=("swarm.start_margin_m", "[0, 10] m")
+    ),
     "et-padding-unknown": Case(
         SCEN, CH6, ('comm.padding="linear"',), words=("comm.padding", "hold", "extrapolate")
     ),

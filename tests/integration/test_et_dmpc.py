@@ -13,7 +13,12 @@ from mascot.errors import ConfigError
 from mascot.planners.trajectories import lawnmower_lanes
 from mascot.run.scenarios import load_scenario
 from mascot.scenarios.files import EXPERIMENTS_DIR
-from mascot.systems.et_dmpc.build import build_mission, check_scenario, leader_reference
+from mascot.systems.et_dmpc.build import (
+    build_mission,
+    check_scenario,
+    initial_states,
+    leader_reference,
+)
 from mascot.systems.et_dmpc.metrics import et_dmpc_metrics, min_distance_over_time
 
 # A short mission: a tenth of the figure-eight (7 s of flight) with N = 3.
@@ -311,3 +316,17 @@ def test_against_the_assumed_plans_alone_two_new_plans_close_in_past_d_safe():
     the neighbours' shifted plans only, C's seed 29 at eps = 0 goes 7.7 um inside d_safe."""
     d = _start_min_distance("ch6_expC_n5", "seed=29", "comm.epsilon=0", steps=15)
     assert 2.0 - 1e-5 < d < 2.0
+
+
+@settings(max_examples=25, deadline=None, derandomize=True)
+@given(
+    seed=st.integers(0, 10**6),
+    n=st.sampled_from([3, 5, 8]),
+    margin=st.sampled_from([0.0, 0.1, 0.3]),
+)
+def test_every_pair_starts_the_margin_beyond_d_safe(seed, n, margin):
+    sets = [f"seed={seed}", f"swarm.n_agents={n}", f"swarm.start_margin_m={margin}"]
+    sc = load_scenario(EXPERIMENTS_DIR / "ch6_expA_n5.toml", sets)
+    x0 = initial_states(sc, leader_reference(sc))
+    i, j = np.triu_indices(n, 1)
+    assert np.linalg.norm(x0[i, :3] - x0[j, :3], axis=1).min() >= sc.nmpc.d_safe_m + margin

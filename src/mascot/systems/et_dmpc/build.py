@@ -163,27 +163,28 @@ def check_path_size(sc: EtDmpcScenario) -> None:
 def initial_states(sc: EtDmpcScenario, reference: Trajectory) -> np.ndarray:
     """(N, 6) at rest: the nominal formation at the leader's reference's start, each coordinate
     jittered uniformly within +-swarm.initial_jitter_m (seeded by `seed`); agent by agent, a
-    draw closer than nmpc.d_safe_m to an agent already placed is redrawn. Altitudes are
-    clipped into the NMPC's band."""
+    draw closer than nmpc.d_safe_m + swarm.start_margin_m to an agent already placed is
+    redrawn. Altitudes are clipped into the NMPC's band."""
     n, form = sc.swarm.n_agents, formation(sc)
     start = reference.positions(np.zeros(1))[0]
     start[2] = sc.swarm.initial_altitude_m
     nominal = np.array([start + form.offset(i, np.array([start[2]]))[0] for i in range(n)])
     rng = np.random.default_rng(sc.seed)
-    jitter, d_safe = sc.swarm.initial_jitter_m, sc.nmpc.d_safe_m
+    jitter, apart = sc.swarm.initial_jitter_m, sc.nmpc.d_safe_m + sc.swarm.start_margin_m
     placed = np.empty((n, 3))
     for i in range(n):
         for _ in range(_START_DRAWS):
             p = nominal[i] + rng.uniform(-jitter, jitter, 3)
             p[2] = np.clip(p[2], sc.nmpc.z_min_m, sc.nmpc.z_max_m)
-            if i == 0 or np.linalg.norm(placed[:i] - p, axis=1).min() >= d_safe:
+            if i == 0 or np.linalg.norm(placed[:i] - p, axis=1).min() >= apart:
                 placed[i] = p
                 break
         else:
             raise ConfigError(
                 f"swarm.initial_jitter_m: {jitter:g} m around formation.spacing_m = "
-                f"{sc.formation.spacing_m:g} m gave agent {i} no start nmpc.d_safe_m = "
-                f"{d_safe:g} m from the others in {_START_DRAWS} draws; use a smaller jitter"
+                f"{sc.formation.spacing_m:g} m gave agent {i} no start {apart:g} m "
+                f"(nmpc.d_safe_m + swarm.start_margin_m) from the others in {_START_DRAWS} "
+                "draws; use a smaller jitter or margin"
             )
     return np.hstack([placed, np.zeros((n, 3))])
 

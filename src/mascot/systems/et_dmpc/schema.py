@@ -72,6 +72,9 @@ class EtSwarm(_Strict):
     initial_jitter_m: Range(
         0, 100, "m", "Sec. 6.6.3 starts within +-1 m of the slots; 100 m is no formation left"
     ) = 1.0
+    # Every pair starts at least nmpc.d_safe_m + this apart (a start at d_safe itself leaves the
+    # controller no room for the first step's mismatch).
+    start_margin_m: Range(0, 10, "m", "a few cm to a drone's size; 10 m is no formation left") = 0.0
 
 
 class FormationConfig(_Strict):
