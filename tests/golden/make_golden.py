@@ -45,7 +45,7 @@ CH6_FIELDS = ("positions", "inputs", "broadcast")
 
 def ch6_10s(sc):
     """The first 10 s (100 steps) of a ch. 6 mission."""
-    return dataclasses.replace(build_mission(sc), steps=100, horizon_s=None)
+    return dataclasses.replace(build_mission(sc), steps=100)
 
 
 GOLDEN = {

@@ -119,6 +119,10 @@ def run_study() -> Callable[..., tuple[dict, dict[str, dict]]]:
     return run
 
 
+def _tree(folder: Path) -> set[str]:
+    return {p.relative_to(folder).as_posix() for p in folder.rglob("*")}
+
+
 def _assert_refused(proc: subprocess.CompletedProcess[str], words: tuple[str, ...]) -> None:
     """What every refused input must get: exit 2, exactly one stderr line starting with
     "error:" that names each of `words`, no traceback or warning, nothing on stdout."""
@@ -134,6 +138,17 @@ def _assert_refused(proc: subprocess.CompletedProcess[str], words: tuple[str, ..
 
 
 @pytest.fixture(scope="session")
-def assert_refused() -> Callable[[subprocess.CompletedProcess[str], tuple[str, ...]], None]:
-    """`assert_refused(proc, words)`: the process refused its input as bad input must be."""
-    return _assert_refused
+def refuses(mascot_here: RunMascot) -> Callable[..., None]:
+    """`refuses(command, scenario, sets, words, cwd)`: `mascot validate` or `mascot run`
+    (into ./out, quiet) of `scenario` with each of `sets` as a --set refuses it as bad input
+    must be refused (`_assert_refused`) and writes nothing in `cwd`."""
+
+    def check(command: str, scenario: str, sets, words: tuple[str, ...], cwd: Path) -> None:
+        args = [a for item in sets for a in ("--set", item)]
+        if command == "run":
+            args = ["--out", "out", "--quiet", *args]
+        before = _tree(cwd)
+        _assert_refused(mascot_here(command, scenario, *args, cwd=cwd), words)
+        assert _tree(cwd) == before, f"written: {_tree(cwd) - before}"
+
+    return check

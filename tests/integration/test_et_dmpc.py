@@ -254,7 +254,7 @@ def _cruise_deviation(*sets: str) -> np.ndarray:
     once (6.14): 10 s of cruise on the first lane of experiment B (steps 50-150, after the
     start), every agent broadcasting at every step."""
     sc = load_scenario(EXPERIMENTS_DIR / "ch6_expB_n5.toml", ['comm.protocol="time"', *sets])
-    result = dataclasses.replace(build_mission(sc), steps=150, horizon_s=None).run()
+    result = dataclasses.replace(build_mission(sc), steps=150).run()
     speed = np.linalg.norm(result.velocities[50:, 0, :2], axis=-1)
     assert np.all(np.abs(speed - 0.7) < 1e-3)  # the leader cruises at the path's 0.7 m/s
     return result.deviation[50:]
@@ -278,7 +278,7 @@ def test_feedforward_moves_a_followers_reference_with_the_leader():
     sets = ["formation.feedforward=true", 'comm.padding="extrapolate"']
     sc = load_scenario(EXPERIMENTS_DIR / "ch6_expB_n5.toml", sets)
     mission = build_mission(sc)
-    dataclasses.replace(mission, steps=60, horizon_s=None).run()
+    dataclasses.replace(mission, steps=60).run()
     follower = mission.agents[1]
     pos, vel = follower._reference(6.0, 60, np.zeros(3))
     np.testing.assert_allclose(vel[:, 0], 0.7, atol=1e-3)
@@ -292,7 +292,7 @@ def _start_min_distance(name: str, *sets: str, steps: int = 100) -> float:
     """The smallest pairwise distance over the first `steps` control steps (the start, where
     the jittered drones settle into the formation), m."""
     sc = load_scenario(EXPERIMENTS_DIR / f"{name}.toml", list(sets))
-    result = dataclasses.replace(build_mission(sc), steps=steps, horizon_s=None).run()
+    result = dataclasses.replace(build_mission(sc), steps=steps).run()
     return float(min_distance_over_time(result).min())
 
 

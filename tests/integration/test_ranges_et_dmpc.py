@@ -94,15 +94,9 @@ PARAMS = [
 
 @pytest.mark.parametrize(("sets", "words", "command"), PARAMS)
 def test_out_of_range_is_one_line_exit_2_and_writes_nothing(
-    mascot_here, assert_refused, tmp_path, sets, words, command
+    refuses, tmp_path, sets, words, command
 ):
-    before = sorted(tmp_path.iterdir())
-    args = [a for item in sets for a in ("--set", item)]
-    if command == "run":
-        args = ["--out", "out", "--quiet", *args]
-    proc = mascot_here(command, CH6, *args, cwd=tmp_path)
-    assert_refused(proc, words)
-    assert sorted(tmp_path.iterdir()) == before
+    refuses(command, CH6, sets, words, tmp_path)
 
 
 def _ch6(*sets: str, name: str = CH6) -> EtDmpcScenario:

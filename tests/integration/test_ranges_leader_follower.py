@@ -118,19 +118,13 @@ PARAMS = [
 
 @pytest.mark.parametrize(("target", "sets", "words", "command"), PARAMS)
 def test_out_of_range_is_one_line_exit_2_and_writes_nothing(
-    mascot_here, assert_refused, tmp_path, target, sets, words, command
+    refuses, tmp_path, target, sets, words, command
 ):
     if isinstance(target, tuple):
         name, content = target
         (tmp_path / name).write_text(content)
         target = name
-    before = sorted(tmp_path.iterdir())
-    args = [a for item in sets for a in ("--set", item)]
-    if command == "run":
-        args = ["--out", "out", "--quiet", *args]
-    proc = mascot_here(command, target, *args, cwd=tmp_path)
-    assert_refused(proc, words)
-    assert sorted(tmp_path.iterdir()) == before
+    refuses(command, target, sets, words, tmp_path)
 
 
 def _ch5(*sets: str) -> OnlineCoverageScenario:

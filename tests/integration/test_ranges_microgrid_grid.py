@@ -8,8 +8,6 @@ the cross-field checks keep 1e308, 1e-308 and 30-digit integers away from numpy.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 
 CH7, CH8 = "ch7_grid_n9", "ch8_example1_day"
@@ -119,24 +117,12 @@ CASES = {
 }
 
 
-def _tree(folder: Path) -> set[str]:
-    return {p.relative_to(folder).as_posix() for p in folder.rglob("*")}
-
-
 @pytest.mark.parametrize("command", ["validate", "run"])
 @pytest.mark.parametrize("name", list(CASES))
-def test_extreme_value_is_one_line_naming_the_key(
-    mascot_here, assert_refused, tmp_path, name, command
-):
+def test_extreme_value_is_one_line_naming_the_key(refuses, tmp_path, name, command):
     scenario, sets, words = CASES[name]
     (tmp_path / "huge.csv").write_text(HUGE_LOAD_CSV)
-    sets = [s.replace("HERE", str(tmp_path)) for s in sets]
-    extra = ["--out", "out", "--quiet"] if command == "run" else []
-    before = _tree(tmp_path)
-    argv = [command, scenario, *extra, *(a for s in sets for a in ("--set", s))]
-    proc = mascot_here(*argv, cwd=tmp_path)
-    assert_refused(proc, words)
-    assert _tree(tmp_path) == before, f"written: {_tree(tmp_path) - before}"
+    refuses(command, scenario, [s.replace("HERE", str(tmp_path)) for s in sets], words, tmp_path)
 
 
 # The ends of the ranges are values a scenario may use: they validate.

@@ -99,7 +99,7 @@ def _fly_a_few_steps(path: Path) -> None:
     sc = load_scenario(path)
     built = runner_for(sc).build(sc)
     if isinstance(built, Mission):
-        built = dataclasses.replace(built, steps=min(built.steps, STEPS), horizon_s=None)
+        built = dataclasses.replace(built, steps=min(built.steps, STEPS))
 
     def started(done: float, total: float) -> None:
         raise _Started

@@ -35,8 +35,9 @@ class Mission:
     measurements from the plant; transport: the channel (reset with `seed` for its loss and
     jitter draws); stop(k, states, infos): ends the run early (None: never); result(trace):
     the system's result container; steps: the most control steps; ts: the control period, s;
-    horizon_s: the simulated seconds the run lasts at most, what a progress bar counts to
-    (None: steps * ts); seed: the run's seed (each agent is reset with a child of it).
+    horizon: the simulated seconds the run lasts at most, what a progress bar counts to, when
+    its steps do not say it (a grid's rendezvous budget; None: steps * ts); seed: the
+    run's seed (each agent is reset with a child of it).
     """
 
     plant: Plant
@@ -47,12 +48,13 @@ class Mission:
     result: Callable[[ExecutorTrace], Any]
     steps: int
     ts: float
-    horizon_s: float | None = None
+    horizon: float | None = None
     seed: int = 0
 
-    def __post_init__(self) -> None:
-        if self.horizon_s is None:
-            self.horizon_s = self.steps * self.ts
+    @property
+    def horizon_s(self) -> float:
+        """Simulated seconds the run lasts at most (`Startable`)."""
+        return self.steps * self.ts if self.horizon is None else self.horizon
 
     def run(self, progress: ProgressCallback | None = None):
         """Simulate; return the result. `progress(t, horizon)` every simulated second."""

@@ -143,14 +143,18 @@ class DmpcAgent:
         return _FIRST_STEP if k == 0 else _STEP
 
     # --------------------------------------------------------------- what it assumes
-    def _assumed_positions(self, j: int, k: int) -> np.ndarray | None:
-        """Agent j's positions at stages 0..H as assumed at step k, (H+1, 3), or None if it
-        has not been heard from. Stage l >= 1 is x_j(k+l | k_b) (6.14); stage 0 (where no
+    def _assumed_states(self, j: int, k: int) -> np.ndarray | None:
+        """Agent j's states at stages 0..H as assumed at step k, (H+1, 6), or None if it has
+        not been heard from. Stage l >= 1 is x_j(k+l | k_b) (6.14); stage 0 (where no
         constraint applies) repeats stage 1."""
         if self.knowledge.last_broadcast(j) is None:
             return None
-        shifted = self.knowledge.assumed(j, k)[:, :3]
+        shifted = self.knowledge.assumed(j, k)
         return np.vstack([shifted[:1], shifted])
+
+    def _assumed_positions(self, j: int, k: int) -> np.ndarray | None:
+        states = self._assumed_states(j, k)
+        return None if states is None else states[:, :3]
 
     def _neighbours(self, k: int, here: np.ndarray) -> tuple[list[int], np.ndarray]:
         """The agents planned around (nearest first if `radius` prunes) and their assumed
@@ -186,10 +190,9 @@ class DmpcAgent:
             # one stage either side, for the central difference of the path's rate
             around = self.reference.positions(t + self.ts * np.arange(-1, stages + 1))
             return around[1:-1], (around[2:] - around[:-2]) / (2.0 * self.ts)
-        if self.knowledge.last_broadcast(0) is None:  # not heard from the leader: hold still
+        leader = self._assumed_states(0, k)
+        if leader is None:  # not heard from the leader: hold still
             return np.tile(here, (stages, 1)), np.zeros((stages, 3))
-        shifted = self.knowledge.assumed(0, k)
-        leader = np.vstack([shifted[:1], shifted])  # stage 0 repeats stage 1, as positions do
         offset = self.offset(leader[:, 2])
         if not self.feedforward:
             return leader[:, :3] + offset, np.zeros((stages, 3))

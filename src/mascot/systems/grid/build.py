@@ -133,7 +133,7 @@ def build_grid_mission(sc: SwarmGridScenario) -> Mission:
         result=result,
         steps=budget + steps,
         ts=plan.ts,
-        horizon_s=plan.max_time + (0.0 if rendezvous is None else rendezvous.lines.duration_s),
+        horizon=plan.max_time + (0.0 if rendezvous is None else rendezvous.lines.duration_s),
         seed=sc.seed,
     )
 

@@ -144,7 +144,10 @@ class MicrogridRun:
 
     scenario: MicrogridScenario
     profiles: DayProfiles
-    horizon_s: float
+
+    @property
+    def horizon_s(self) -> float:
+        return self.scenario.simulation.duration_s
 
     def run(self, progress: Callable[[float, float], None] | None = None) -> MicrogridResult:
         run = _run_converter if self.scenario.simulation.plant == "converter" else _run_ideal
@@ -157,7 +160,7 @@ def build_microgrid(sc: MicrogridScenario) -> MicrogridRun:
     prof = _checked_profiles(sc)
     if sc.simulation.plant == "converter":
         converter_setup(sc)
-    return MicrogridRun(sc, prof, sc.simulation.duration_s)
+    return MicrogridRun(sc, prof)
 
 
 def _circulating_steps(i_batt: np.ndarray) -> int:
