@@ -95,6 +95,11 @@ def test_shared_knowledge_keeps_the_newest_plan_and_shifts_it():
     np.testing.assert_array_equal(store.assumed(2, 9), forward_shift(new, 7, 9))
     new[0, 0] = 99.0  # the store holds its own copy
     assert store.assumed(2, 7)[0, 0] != 99.0
+    newer = plan(5)
+    store.store(2, 8, newer)  # a step's shift is kept for its readers, until a newer plan
+    np.testing.assert_array_equal(store.assumed(2, 9), forward_shift(newer, 8, 9))
+    with pytest.raises(ValueError, match="read-only"):
+        store.assumed(2, 9)[0, 0] = 0.0  # one reader cannot change what the others read
 
 
 @given(st.integers(1, 40), st.integers(0, 1000))

@@ -28,13 +28,13 @@ def forward_shift(plan: np.ndarray, k_b: int, k: int, *, ts: float | None = None
     if k < k_b:
         raise ValueError(f"step {k} is before the broadcast at step {k_b}")
     plan = np.asarray(plan)
-    rows = np.arange(k - k_b, k - k_b + len(plan))
-    last = len(plan) - 1
-    shifted = plan[np.minimum(rows, last)]
-    if ts is not None and rows[-1] > last:
-        beyond = np.maximum(rows - last, 0)[:, None] * ts
-        shifted = shifted.copy()
-        shifted[:, :3] += beyond * plan[last, 3:6]
+    shift = k - k_b
+    kept = plan[min(shift, len(plan)) :]
+    beyond = len(plan) - len(kept)  # rows past the original horizon
+    shifted = np.concatenate([kept, np.repeat(plan[-1:], beyond, axis=0)])
+    if ts is not None and beyond:  # row shift + H - 1 - r is (beyond - r) steps past the last
+        steps = np.arange(shift - beyond + 1, shift + 1)
+        shifted[len(kept) :, :3] += (steps * ts)[:, None] * plan[-1, 3:6]
     return shifted
 
 
@@ -87,12 +87,17 @@ class SharedKnowledge:
     def __init__(self, *, ts: float | None = None) -> None:
         self._plans: dict[int, tuple[int, np.ndarray]] = {}
         self._ts = ts
+        # The shifts asked for at the last two steps, per agent: an agent reads each
+        # neighbour's assumed plan several times a step (its constraints, its reference, and
+        # the reachable set, which starts from the previous step's).
+        self._shifted: dict[int, dict[int, np.ndarray]] = {}
 
     def store(self, agent: int, k_b: int, plan: np.ndarray) -> None:
         """Agent `agent` broadcast `plan` at step k_b (a newer broadcast replaces an older)."""
         known = self._plans.get(agent)
         if known is None or k_b >= known[0]:
             self._plans[agent] = (k_b, np.array(plan, dtype=float))
+            self._shifted.pop(agent, None)
 
     def last_broadcast(self, agent: int) -> int | None:
         known = self._plans.get(agent)
@@ -102,5 +107,12 @@ class SharedKnowledge:
         """Agent `agent`'s trajectory as everyone assumes it at step k, Eq. (6.14)."""
         if agent not in self._plans:
             raise KeyError(f"no plan of agent {agent} has been received")
-        k_b, plan = self._plans[agent]
-        return forward_shift(plan, k_b, k, ts=self._ts)
+        cached = self._shifted.setdefault(agent, {})
+        if k not in cached:
+            k_b, plan = self._plans[agent]
+            shifted = forward_shift(plan, k_b, k, ts=self._ts)
+            shifted.flags.writeable = False  # shared by every reader of this step
+            for old in [s for s in cached if s < k - 1]:
+                del cached[old]
+            cached[k] = shifted
+        return cached[k]

@@ -167,18 +167,22 @@ class DmpcAgent:
         known = known[: self.layout.neighbours]
         others = np.empty((self.layout.neighbours, self.horizon + 1, 3))
         others[:] = self._far
-        for slot, (j, p) in enumerate(known):
+        for slot, (_, p) in enumerate(known):
             others[slot] = p
-            if self.reachable is not None and self.horizon >= 1:
-                others[slot, 1] = self._drift(j, k)
-        return [j for j, _ in known], others
+        planned = [j for j, _ in known]
+        if planned and self.reachable is not None and self.horizon >= 1:
+            others[: len(planned), 1] = self._drift(planned, k)
+        return planned, others
 
-    def _drift(self, j: int, k: int) -> np.ndarray:
-        """Agent j's position at k + 1 with a zero command from its state at k as assumed
-        (x_j(k | k_b); its announced state at the first step): the reachable set's centre."""
-        k_b = self.knowledge.last_broadcast(j)
-        state = self.knowledge.assumed(j, max(k - 1, k_b))[0]
-        return self.reachable.step(state, np.zeros(3))[:3]
+    def _drift(self, agents: list[int], k: int) -> np.ndarray:
+        """The agents' positions at k + 1 with a zero command from their states at k as
+        assumed (x_j(k | k_b); the announced state at the first step), (m, 3): the centres of
+        their reachable sets."""
+        states = [
+            self.knowledge.assumed(j, max(k - 1, self.knowledge.last_broadcast(j)))[0]
+            for j in agents
+        ]
+        return self.reachable.step(np.array(states), np.zeros(3))[:, :3]
 
     def _reference(self, t: float, k: int, here: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Reference positions and velocities at stages 0..H, (H+1, 3) m and m/s."""
