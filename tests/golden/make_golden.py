@@ -48,9 +48,18 @@ def ch6_10s(sc):
     return dataclasses.replace(build_mission(sc), steps=100)
 
 
+# The ch. 6 readings before issue 18 (its defaults since).
+CH6_BEFORE = [
+    "formation.feedforward=false",
+    "nmpc.reachable_set=false",
+    'comm.padding="hold"',
+    "swarm.start_margin_m=0",
+    "path.lane_spacing_m=10",
+]
+
 GOLDEN = {
-    "ch6_expA_n5_10s": ("ch6_expA_n5.toml", [], ch6_10s, CH6_FIELDS),
-    "ch6_expB_n5_10s": ("ch6_expB_n5.toml", [], ch6_10s, CH6_FIELDS),
+    "ch6_expA_n5_10s": ("ch6_expA_n5.toml", CH6_BEFORE, ch6_10s, CH6_FIELDS),
+    "ch6_expB_n5_10s": ("ch6_expB_n5.toml", CH6_BEFORE, ch6_10s, CH6_FIELDS),
     "ch4_sine_n5_10s": (
         "ch4_sine_n5.toml",
         ["simulation.max_time_s=10"],

@@ -74,7 +74,7 @@ class EtSwarm(_Strict):
     ) = 1.0
     # Every pair starts at least nmpc.d_safe_m + this apart (a start at d_safe itself leaves the
     # controller no room for the first step's mismatch).
-    start_margin_m: Range(0, 10, "m", "a few cm to a drone's size; 10 m is no formation left") = 0.0
+    start_margin_m: Range(0, 10, "m", "a few cm to a drone's size; 10 m is no formation left") = 0.1
 
 
 class FormationConfig(_Strict):
@@ -87,7 +87,7 @@ class FormationConfig(_Strict):
     """
 
     spacing: Literal["fixed", "fov"] = "fixed"
-    feedforward: bool = False
+    feedforward: bool = True
     spacing_m: Range(
         0, 100, "m", "2.5 m here; a camera swarm's footprints at most 100 m apart", open_low=True
     ) = 2.5
@@ -110,8 +110,8 @@ class LawnmowerPath(_Strict):
 
     kind: Literal["lawnmower"] = "lawnmower"
     lane_spacing_m: Range(
-        0.1, 1000, "m", "10 m here; a camera footprint's width, 10 cm to 1 km"
-    ) = 10.0
+        0.1, 1000, "m", "5 m here; a camera footprint's width, 10 cm to 1 km"
+    ) = 5.0
     margin_m: Range(0, 1000, "m", "5 m here; at most 1 km in from the edges") = 5.0
     corner_radius_m: Range(0, 1000, "m", "2 m here; at most 1 km (and half a lane change)") = 2.0
     speed_mps: Speed = 0.7  # v_max^L, Table 6.2
@@ -209,7 +209,7 @@ class EtNmpc(_Strict):
     ) = 1000.0  # per m^4
     # Stage 1 planned against each neighbour's reachable set at k + 1 (d_min + its radius)
     # instead of its assumed plan: two new plans cannot close in past d_min in one step.
-    reachable_set: bool = False
+    reachable_set: bool = True
     weights: EtWeights = EtWeights()
 
     @model_validator(mode="after")
@@ -232,7 +232,7 @@ class EtCommConfig(CommConfig):
 
     protocol: Literal["event", "periodic", "time"] = "event"
     deviation: Literal["absolute", "relative"] = "relative"
-    padding: Literal["hold", "extrapolate"] = "hold"
+    padding: Literal["hold", "extrapolate"] = "extrapolate"
     epsilon: Range(0, 0.99, "", "(6.16)'s threshold is below 1; Table 6.3 sweeps 0 to 0.3") = 0.05
     t_max: Range(
         1, 1000, "steps", "Table 6.2: 20 steps (2 s); at most 100 s at 10 Hz", integer=True

@@ -19,7 +19,9 @@ __all__ = ["CH6", "THESIS", "ch6_runs", "ch6_summary", "render_ch6"]
 EXPERIMENTS = {"A": "ch6_expA_n5", "B": "ch6_expB_n5", "C": "ch6_expC_n5"}
 EPSILONS = (0.0, 0.01, 0.02, 0.05, 0.10, 0.15, 0.20, 0.30)
 SIZES = (3, 5, 8)
-PERIODS = (5, 10, 20)
+PERIODS = (5, 10, 20)  # Fig. 6.6.6, experiment A, every seed
+PARETO_PERIODS = tuple(range(2, 21))  # the Pareto plot's periodic front, A and B
+PARETO = ("A", "B")  # the experiments of the Pareto plot (issue 18's goal)
 LOSSES = (0.0, 0.1, 0.2)
 LOSS_EPSILONS = (0.0, 0.05, 0.2)
 SCALE_SIZES = (8, 16, 32, 64)
@@ -58,8 +60,10 @@ def _plan(quick: bool) -> dict:
     return {
         "seeds": k,
         "main": main,
-        "few": min(k, 10),  # seeds of the periodic, loss and absolute-deviation points
+        "few": min(k, 10),  # seeds of the Pareto, loss and absolute-deviation points
         "scale": SCALE_SIZES[:2] if quick else SCALE_SIZES,
+        "pareto_periods": (2, 5, 20) if quick else PARETO_PERIODS,
+        "hold_epsilons": (0.0, OPERATING_EPS) if quick else EPSILONS,
     }
 
 
@@ -71,9 +75,15 @@ def ch6_runs(*, quick: bool = False) -> list[Run]:
         for x, n, e in p["main"] for s in range(p["seeds"])
     ]  # fmt: skip
     runs += [
-        Run(f"A_periodic{k}_seed{s}", "ch6_expA_n5",
+        Run(f"{x}_periodic{k}_seed{s}", EXPERIMENTS[x],
             ('comm.protocol="periodic"', f"comm.period={k}", f"seed={s}"))
-        for k in PERIODS for s in range(p["seeds"])
+        for x in PARETO for k in sorted({*PERIODS, *p["pareto_periods"]})
+        for s in range(p["seeds"] if x == "A" and k in PERIODS else p["few"])
+    ]  # fmt: skip
+    runs += [  # the thesis' padding of (6.14), beside the default dead reckoning
+        Run(f"{x}_hold_eps{e:.2f}_seed{s}", EXPERIMENTS[x],
+            ('comm.padding="hold"', f"comm.epsilon={e}", f"seed={s}"))
+        for x in PARETO for e in p["hold_epsilons"] for s in range(p["few"])
     ]  # fmt: skip
     runs += [
         Run(f"A_absolute_eps{e:.2f}_seed{s}", "ch6_expA_n5",
@@ -91,7 +101,9 @@ def ch6_runs(*, quick: bool = False) -> list[Run]:
         for n in p["scale"]
     ]  # fmt: skip
     runs.append(Run("heatmap", "ch6_expA_n5", ("seed=0",), keep_folder=True))
-    return runs
+    # Every N = 5 run first: an interrupted study has its operating points.
+    return sorted(runs, key=lambda r: "swarm.n_agents=5" not in r.overrides and
+                  r.overrides[0].startswith("swarm."))  # fmt: skip
 
 
 def _seeds(results: dict[str, dict], prefix: str) -> list[dict]:
