@@ -109,9 +109,7 @@ class LawnmowerPath(_Strict):
     (`planners.trajectories.lawnmower_lanes`); corners rounded with `corner_radius_m`."""
 
     kind: Literal["lawnmower"] = "lawnmower"
-    lane_spacing_m: Range(
-        0.1, 1000, "m", "5 m here; a camera footprint's width, 10 cm to 1 km"
-    ) = 5.0
+    lane_spacing_m: Range(0.1, 1000, "m", "5 m here; a footprint's width, 10 cm to 1 km") = 5.0
     margin_m: Range(0, 1000, "m", "5 m here; at most 1 km in from the edges") = 5.0
     corner_radius_m: Range(0, 1000, "m", "2 m here; at most 1 km (and half a lane change)") = 2.0
     speed_mps: Speed = 0.7  # v_max^L, Table 6.2

@@ -26,6 +26,8 @@ LOSSES = (0.0, 0.1, 0.2)
 LOSS_EPSILONS = (0.0, 0.05, 0.2)
 SCALE_SIZES = (8, 16, 32, 64)
 SCALE_RADIUS_M = 6.0  # two formation slots either side at 2.5 m spacing
+# Experiment A's cost over a field with no hotspot, at the middle of (4.19)'s range.
+UNIFORM_FIELD = ("bandwidth.hotspots=[]", "bandwidth.base=0.575")
 OPERATING_EPS = 0.05  # the thesis' recommended point (Table 6.4)
 COMPARABLE_EPS = 0.30  # where the event trigger's rho is that of broadcasting every 5 steps
 
@@ -85,6 +87,11 @@ def ch6_runs(*, quick: bool = False) -> list[Run]:
             ('comm.padding="hold"', f"comm.epsilon={e}", f"seed={s}"))
         for x in PARETO for e in p["hold_epsilons"] for s in range(p["few"])
     ]  # fmt: skip
+    runs += [  # what limits A's rate: the altitudes H(b) that follow the measured field
+        Run(f"A_uniform_eps{e:.2f}_seed{s}", "ch6_expA_n5",
+            (*UNIFORM_FIELD, f"comm.epsilon={e}", f"seed={s}"))
+        for e in (0.0, OPERATING_EPS) for s in range(p["few"])
+    ]  # fmt: skip
     runs += [
         Run(f"A_absolute_eps{e:.2f}_seed{s}", "ch6_expA_n5",
             ('comm.deviation="absolute"', f"comm.epsilon={e}", f"seed={s}"))
@@ -106,6 +113,15 @@ def ch6_runs(*, quick: bool = False) -> list[Run]:
                   r.overrides[0].startswith("swarm."))  # fmt: skip
 
 
+def _shipped(name: str):
+    """A shipped scenario as the study runs it (no run overrides its start margin)."""
+    from mascot.scenarios.files import EXPERIMENTS_DIR
+    from mascot.scenarios.loading import load_as
+    from mascot.systems.et_dmpc.schema import EtDmpcScenario
+
+    return load_as(EtDmpcScenario, EXPERIMENTS_DIR / f"{name}.toml")
+
+
 def _seeds(results: dict[str, dict], prefix: str) -> list[dict]:
     return [m for label, m in results.items() if label.rsplit("_seed", 1)[0] == prefix]
 
@@ -115,7 +131,9 @@ def _point(runs: list[dict]) -> dict:
     keys = {
         "rho": "comm_rate_rho",
         "rmse_m": "formation_rmse_m",
+        "rmse_in_flight_m": "formation_rmse_in_flight_m",
         "d_min_m": "min_distance_m",
+        "d_min_in_flight_m": "min_distance_in_flight_m",
         "solve_ms_median": "solve_ms_median",
         "solve_ms_p95": "solve_ms_p95",
         "trigger_ms_median": "trigger_ms_median",
@@ -141,7 +159,18 @@ def ch6_summary(results: dict[str, dict], out_dir: Path) -> dict:
         for n, by_eps in by_n.items():
             for e in sorted(by_eps, key=float):
                 by_eps[e] = _point(_seeds(results, f"{x}_n{n}_eps{e}"))
-    periodic = {str(k): _point(_seeds(results, f"A_periodic{k}")) for k in PERIODS}
+    periodic = {
+        x: {str(k): p for k in sorted({*PERIODS, *PARETO_PERIODS})
+            if (p := _point(_seeds(results, f"{x}_periodic{k}")))["runs"]}
+        for x in PARETO
+    }  # fmt: skip
+    hold = {
+        x: {f"{e:.2f}": p for e in EPSILONS
+            if (p := _point(_seeds(results, f"{x}_hold_eps{e:.2f}")))["runs"]}
+        for x in PARETO
+    }  # fmt: skip
+    uniform = {f"{e:.2f}": _point(_seeds(results, f"A_uniform_eps{e:.2f}"))
+               for e in (0.0, OPERATING_EPS)}  # fmt: skip
     absolute = {f"{e:.2f}": _point(_seeds(results, f"A_absolute_eps{e:.2f}"))
                 for e in (OPERATING_EPS, 0.20)}  # fmt: skip
     loss = {
@@ -183,6 +212,11 @@ def ch6_summary(results: dict[str, dict], out_dir: Path) -> dict:
         ),  # fmt: skip
         "points": points,
         "periodic": periodic,
+        "fig_6_6_6_periods": list(PERIODS),
+        "hold": hold,
+        "uniform_field": uniform,
+        "in_flight_from_s": results["heatmap"]["in_flight_from_s"],
+        "start_margin_m": _shipped(EXPERIMENTS["A"]).swarm.start_margin_m,
         "absolute": absolute,
         "loss": loss,
         "scale": scale,
@@ -198,17 +232,28 @@ def _mean(values: list[float]) -> float:
     return float(np.mean(values))
 
 
-def _vs_baseline(by_eps: dict, e: str) -> float:
-    return 100.0 * (_mean(by_eps[e]["rmse_m"]) / _mean(by_eps["0.00"]["rmse_m"]) - 1.0)
+def _vs_baseline(by_eps: dict, e: str, key: str = "rmse_m", base: dict | None = None) -> float:
+    """The RMSE of point e against the time-triggered one (`base`, else eps = 0), %."""
+    tt = by_eps["0.00"] if base is None else base
+    return 100.0 * (_mean(by_eps[e][key]) / _mean(tt[key]) - 1.0)
+
+
+def _closest_rho(by_k: dict, rho: float) -> str:
+    """The period whose mean rho is closest to `rho`."""
+    return min(by_k, key=lambda k: abs(_mean(by_k[k]["rho"]) - rho))
 
 
 def render_ch6(s: dict) -> dict[str, str]:
     """Markdown blocks of the ch. 6 study, from its summary alone."""
     pts, th = s["points"], THESIS
     op = f"{OPERATING_EPS:.2f}"
+    flight = f"t >= {s['in_flight_from_s']:g} s"
     t64 = [
         f"Table 6.4 at eps = {OPERATING_EPS}, N = 5 ({s['seeds']} runs per point; thesis in "
-        "brackets):",
+        f"brackets). In flight: {flight}, after the start from within +-1 m of the slots; "
+        "d_min is the closest approach in flight, which the thesis' 2.31-2.48 m most plausibly "
+        "is (the whole run's is the closest start, drawn >= d_safe + "
+        f"{s['start_margin_m']:g} m):",
         "",
         "| | Exp. A | Exp. B | Exp. C |",
         "| --- | --- | --- | --- |",
@@ -218,18 +263,63 @@ def render_ch6(s: dict) -> dict[str, str]:
         "comm. reduction": lambda x, p: (
             f"{100 * (1 - _mean(p['rho'])):.0f}% ({100 * (1 - th['table_6_4'][x]['rho']):.0f}%)"
         ),
-        "RMSE (m)": lambda x, p: f"{stat(p['rmse_m'], 3)} ({th['table_6_4'][x]['rmse_m']:.2f})",
+        "RMSE, whole run (m)": lambda x, p: (
+            f"{stat(p['rmse_m'], 3)} ({th['table_6_4'][x]['rmse_m']:.2f})"
+        ),
         "RMSE vs baseline": lambda x, p: (
             f"{_vs_baseline(pts[x]['5'], op):+.1f}% "
             f"({th['table_6_4'][x]['rmse_vs_baseline_pct']:+.1f}%)"
         ),
-        "d_min (m)": lambda x, p: f"{min(p['d_min_m']):.2f} ({th['table_6_4'][x]['d_min_m']:.2f})",
-        "safety margin (m)": lambda x, p: (
-            f"{min(p['d_min_m']) - s['d_safe_m']:.2f} ({th['table_6_4'][x]['d_min_m'] - 2.0:.2f})"
+        "RMSE in flight (m)": lambda x, p: stat(p["rmse_in_flight_m"], 3),
+        "RMSE in flight vs baseline": lambda x, p: (
+            f"{_vs_baseline(pts[x]['5'], op, 'rmse_in_flight_m'):+.1f}%"
         ),
+        "d_min in flight (m)": lambda x, p: (
+            f"{min(p['d_min_in_flight_m']):.2f} ({th['table_6_4'][x]['d_min_m']:.2f})"
+        ),
+        "safety margin in flight (m)": lambda x, p: (
+            f"{min(p['d_min_in_flight_m']) - s['d_safe_m']:.2f} "
+            f"({th['table_6_4'][x]['d_min_m'] - 2.0:.2f})"
+        ),
+        "d_min, whole run (m)": lambda x, p: f"{min(p['d_min_m']):.2f}",
     }
     for name, cell in rows.items():
         t64.append(f"| {name} | " + " | ".join(cell(x, pts[x]["5"][op]) for x in "ABC") + " |")
+
+    pareto = [
+        f"Past the thesis' Pareto point (Fig. 6.6.5): eps = {OPERATING_EPS}, N = 5, against the "
+        "time-triggered baseline of the same padding; the periodic broadcast whose rho is "
+        "closest. Thesis: A rho 0.30 at +4.1 %, B 0.22 at +2.8 %; ET 0.14 m against periodic "
+        "0.24 m at equal rho.",
+        "",
+        "| exp. | padding (6.14) | runs | rho | RMSE vs TT | in flight vs TT | periodic k, rho | "
+        "RMSE ET / periodic (m) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for x in s["hold"]:
+        for padding, by_eps in (("extrapolate (default)", pts[x]["5"]), ("hold", s["hold"][x])):
+            if op not in by_eps or "0.00" not in by_eps:
+                continue
+            p = by_eps[op]
+            k = _closest_rho(s["periodic"][x], _mean(p["rho"]))
+            q = s["periodic"][x][k]
+            pareto.append(
+                f"| {x} | {padding} | {p['runs']} | {stat(p['rho'])} | "
+                f"{_vs_baseline(by_eps, op):+.1f}% | "
+                f"{_vs_baseline(by_eps, op, 'rmse_in_flight_m'):+.1f}% | "
+                f"{k}, {stat(q['rho'])} | {_mean(p['rmse_m']):.3f} / {_mean(q['rmse_m']):.3f} |"
+            )
+
+    u = s["uniform_field"]
+    pareto += [
+        "",
+        f"What limits A: the same runs over a field with no hotspot (b = "
+        f"{UNIFORM_FIELD[1].split('=')[1]} everywhere, so H(b) is constant; "
+        f"{u[op]['runs']} runs): rho {stat(u[op]['rho'])} at eps = {OPERATING_EPS}, RMSE "
+        f"{_vs_baseline(u, op):+.1f}% (in flight {_vs_baseline(u, op, 'rmse_in_flight_m'):+.1f}%) "
+        "against its time-triggered runs. The altitude each drone reads off its measured "
+        "bandwidth changes every step and no plan predicts it.",
+    ]
 
     sweep = [
         "rho and formation RMSE against eps, N = 5 (Figs. 6.6.3, 6.6.4):",
@@ -250,7 +340,7 @@ def render_ch6(s: dict) -> dict[str, str]:
         f"{th['baseline_rmse_m']['A']}, B {th['baseline_rmse_m']['B']}, C "
         f"{th['baseline_rmse_m']['C']} m; RMSE within +3 % up to eps 0.10, +5-8 % at 0.20.",
     ]
-    a5 = pts["A"]["5"]
+    a5, periodic = pts["A"]["5"], s["periodic"]["A"]
     per = [
         "Event trigger against periodic broadcasts, experiment A, N = 5 (Fig. 6.6.6):",
         "",
@@ -267,7 +357,7 @@ def render_ch6(s: dict) -> dict[str, str]:
         f"{stat(a5[comparable]['rho'])} | {stat(a5[comparable]['rmse_m'], 3)} | "
         f"{min(a5[comparable]['d_min_m']):.2f} |"
     )
-    for k, p in s["periodic"].items():
+    for k, p in ((k, periodic[str(k)]) for k in PERIODS if str(k) in periodic):
         per.append(f"| periodic, k = {k} | {stat(p['rho'])} | {stat(p['rmse_m'], 3)} | "
                    f"{min(p['d_min_m']):.2f} |")  # fmt: skip
     per.append(f"\nThesis: periodic k = 5 RMSE {th['periodic_k5_rmse_m']} m at rho ~ 0.20 against "
@@ -333,9 +423,11 @@ def render_ch6(s: dict) -> dict[str, str]:
         finding.append(f"| relative (default) | {e} | {stat(rel['rho'])} | "
                        f"{stat(rel['rmse_m'], 3)} | {min(rel['d_min_m']):.2f} |")  # fmt: skip
     d_safe = s["d_safe_m"]
+    held = {x: {"5 (hold)": by_eps} for x, by_eps in s["hold"].items()}
     below = [
         (x, n, e, d)
-        for x, by_n in pts.items()
+        for group in (pts, held)
+        for x, by_n in group.items()
         for n, by_eps in by_n.items()
         for e, p in by_eps.items()
         for d in p["d_min_m"]
@@ -356,6 +448,7 @@ def render_ch6(s: dict) -> dict[str, str]:
     return {
         "summary": " ".join(summary),
         "table_6_4": "\n".join(t64),
+        "pareto": "\n".join(pareto),
         "sweep": "\n".join(sweep),
         "periodic": "\n".join(per),
         "scalability": "\n".join(scal),

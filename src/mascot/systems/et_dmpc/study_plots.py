@@ -42,27 +42,74 @@ def _versus_eps(summary: dict, key: str, ylabel: str, baseline: bool) -> Figure:
     return fig
 
 
+# The thesis' points of Fig. 6.6.5 and Sec. 6.6.6 (rho, whole-run RMSE m).
+_THESIS_POINTS = {
+    "A": {"ET eps 0.05": (0.30, 0.14), "periodic k = 5": (0.20, 0.24)},
+    "B": {"ET eps 0.05": (0.22, 0.13)},
+}
+
+
+_RHO_TICKS = (0.05, 0.1, 0.2, 0.3, 0.5, 1.0)
+
+
+def _front(ax, by_key: dict, key: str, style: dict, label: str, tags: tuple[str, ...]) -> None:
+    """One protocol's points (mean over runs), joined in the order of its parameter; the
+    parameter values in `tags` written beside their points."""
+    rho = [np.mean(p["rho"]) for p in by_key.values()]
+    rmse = [np.mean(p[key]) for p in by_key.values()]
+    ax.plot(rho, rmse, label=label, **style)
+    for (k, _), x, y in zip(by_key.items(), rho, rmse, strict=True):
+        if k in tags:
+            ax.annotate(k, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7,
+                        color=style["color"])  # fmt: skip
+
+
 def _pareto(summary: dict) -> Figure:
-    fig = Figure(figsize=(7.0, 4.5), layout="constrained")
-    ax = fig.add_subplot()
-    ax.axvspan(0.2, 0.3, color="0.9", label="knee region of Fig. 6.6.5")
-    for x, by_n in summary["points"].items():
-        if "5" not in by_n:
-            continue
-        _, rho, _ = _curve(by_n["5"], "rho")
-        _, rmse, _ = _curve(by_n["5"], "rmse_m")
-        ax.plot(rho, rmse / rmse[0], "o-", color=_EXP_COLOR[x], label=f"experiment {x}")
-    ax.set_xlabel("communication rate rho")
-    ax.set_ylabel("RMSE / time-triggered RMSE")
-    ax.grid(alpha=0.3)
-    ax.legend()
+    """Fig. 6.6.5 and past it: rho against RMSE on experiments A and B, N = 5, for the event
+    trigger (every eps) with both paddings of (6.14) and periodic broadcasts, k = 2..20; the
+    whole run (what the thesis' RMSE most plausibly is) and in flight."""
+    cols = [x for x in summary["hold"] if "5" in summary["points"].get(x, {})]
+    fig = Figure(figsize=(5.0 * len(cols), 8.0), layout="constrained")
+    axes = fig.subplots(2, len(cols), squeeze=False)
+    rows = (
+        ("rmse_m", "formation RMSE, whole run [m]"),
+        ("rmse_in_flight_m", f"RMSE in flight, t >= {summary['in_flight_from_s']:g} s [m]"),
+    )
+    for j, x in enumerate(cols):
+        fronts = (
+            (summary["points"][x]["5"], "ET, dead-reckoned padding (default)",
+             {"color": _EXP_COLOR[x], "marker": "o"}, ("0.00", "0.05", "0.30")),
+            (summary["hold"][x], "ET, held padding (as printed)",
+             {"color": _EXP_COLOR[x], "marker": "s", "linestyle": "--", "mfc": "none"}, ()),
+            (summary["periodic"][x], "periodic, k = 2..20",
+             {"color": "0.45", "marker": "^", "markersize": 4}, ("2", "5", "10", "20")),
+        )  # fmt: skip
+        for i, (key, ylabel) in enumerate(rows):
+            ax = axes[i, j]
+            for by_key, label, style, tags in fronts:
+                _front(ax, by_key, key, style, label, tags)
+            if i == 0:
+                for name, (rho, rmse) in _THESIS_POINTS[x].items():
+                    ax.plot(rho, rmse, "*", color="k", markersize=11)
+                    ax.annotate(f"thesis {name}", (rho, rmse), textcoords="offset points",
+                                xytext=(6, -10), fontsize=7)  # fmt: skip
+                ax.set_title(f"experiment {x}, N = 5")
+            ax.set_xscale("log")
+            ax.set_xlim(0.03, 1.1)  # T_max = 20 steps bounds rho below by about 0.05
+            ax.set_xticks(_RHO_TICKS, [f"{t:g}" for t in _RHO_TICKS])
+            ax.minorticks_off()
+            ax.set_xlabel("communication rate rho")
+            ax.set_ylabel(ylabel)
+            ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
     return fig
 
 
 def _periodic(summary: dict) -> Figure:
     a5 = summary["points"]["A"]["5"]
     cases = {"TT": a5["0.00"], "ET eps 0.05": a5["0.05"], "ET eps 0.30": a5["0.30"]}
-    cases |= {f"periodic k={k}": p for k, p in summary["periodic"].items()}
+    cases |= {f"periodic k={k}": p for k, p in summary["periodic"]["A"].items()
+              if int(k) in summary["fig_6_6_6_periods"]}  # fmt: skip
     fig = Figure(figsize=(9.0, 4.0), layout="constrained")
     for j, (key, label) in enumerate((("rho", "communication rate rho"),
                                       ("rmse_m", "formation RMSE [m]"))):  # fmt: skip
