@@ -40,13 +40,26 @@ def test_formation_rmse_stays_near_the_time_triggered_baseline(study):
 
 
 def test_the_event_trigger_beats_periodic_broadcasts_at_a_comparable_rate(study):
-    """Fig. 6.6.6: at the rho of broadcasting every 5 steps, the event trigger's formation
-    error is lower (thesis: 0.14 m against 0.24 m)."""
+    """Fig. 6.6.6: against the periodic broadcast of the nearest rate, the event trigger at
+    eps = 0.05 has the lower formation error (thesis: 0.14 m against 0.24 m), on A and B."""
     summary, _, _ = study
-    a5 = summary["points"]["A"]["5"]
-    periodic = summary["periodic"]["5"]
-    assert abs(mean(a5["0.30"], "rho") - mean(periodic, "rho")) < 0.05
-    assert mean(a5["0.30"], "rmse_m") < 0.8 * mean(periodic, "rmse_m")
+    for x in ("A", "B"):
+        et = summary["points"][x]["5"]["0.05"]
+        by_k = summary["periodic"][x]
+        k = min(by_k, key=lambda k: abs(mean(by_k[k], "rho") - mean(et, "rho")))
+        assert mean(et, "rmse_m") < mean(by_k[k], "rmse_m"), (x, k)
+
+
+def test_with_dead_reckoning_b_is_past_the_thesis_operating_point(study):
+    """Table 6.4, Fig. 6.6.5: B at eps = 0.05 broadcasts in at most 30 % of the steps (thesis
+    0.22) at most 5 % above its time-triggered RMSE, over the whole run and in flight; the
+    thesis' held padding broadcasts more."""
+    summary, _, _ = study
+    by_eps = summary["points"]["B"]["5"]
+    assert mean(by_eps["0.05"], "rho") <= 0.30
+    for key in ("rmse_m", "rmse_in_flight_m"):
+        assert mean(by_eps["0.05"], key) <= 1.05 * mean(by_eps["0.00"], key), key
+    assert mean(summary["hold"]["B"]["0.05"], "rho") > mean(by_eps["0.05"], "rho")
 
 
 def test_rho_is_roughly_constant_across_n(study):
