@@ -181,7 +181,12 @@ def test_a_lawnmower_over_a_polygon_keeps_its_lanes_inside_and_flies(vertices, l
     """Each lane is the chord of the area shrunk by path.margin_m above and below it: every
     reference point's vertical segment of half-length margin lies in the polygon; the swarm
     flies it as it flies the rectangle."""
-    sets = (polygon_set(vertices), "path.speed_mps=1.0", "swarm.n_agents=3")
+    sets = (
+        polygon_set(vertices),
+        "path.speed_mps=1.0",
+        "swarm.n_agents=3",
+        "path.lane_spacing_m=10",
+    )
     sc, r = run("ch6_expB_n5", *sets)
     margin = sc.path.margin_m
     np.testing.assert_allclose(
