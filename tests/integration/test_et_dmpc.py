@@ -318,8 +318,11 @@ def test_planned_against_the_reachable_set_no_pair_comes_inside_d_safe(name, see
 
 def test_against_the_assumed_plans_alone_two_new_plans_close_in_past_d_safe():
     """The finding the reachable set answers (docs/thesis-notes.md, ch. 6): planned against
-    the neighbours' shifted plans only, C's seed 29 at eps = 0 goes 7.7 um inside d_safe."""
-    d = _start_min_distance("ch6_expC_n5", "seed=29", "comm.epsilon=0", steps=15)
+    the neighbours' shifted plans only, C's seed 29 at eps = 0 goes 7.7 um inside d_safe (with
+    the readings before the reachable set: starts d_safe apart, no feed-forward, held plans)."""
+    before = ("nmpc.reachable_set=false", "swarm.start_margin_m=0", "formation.feedforward=false",
+              'comm.padding="hold"')  # fmt: skip
+    d = _start_min_distance("ch6_expC_n5", "seed=29", "comm.epsilon=0", *before, steps=15)
     assert 2.0 - 1e-5 < d < 2.0
 
 
