@@ -2,10 +2,12 @@
 
 - NMPC solve per agent with 7 neighbours (N = 8, experiment A's bandwidth-aware problem):
   median <= 1.0 ms on the default backend, p95 reported, every available backend side by side
-  on the same closed loop (thesis: 2.1 ms with acados at N = 8);
-- trigger evaluation (6.15)-(6.16) < 0.1 ms;
+  on the same closed loop (thesis: 2.1 ms with acados at N = 8); the default's median at most
+  half acados' (SQP-RTI + HPIPM) in the same run, where the extra is installed (else its
+  ratio to the piqp path is reported, not judged);
+- trigger evaluation (6.15)-(6.16) < 0.05 ms;
 - N = 32 with neighbour pruning faster than real time;
-- the experiment-A sweep (1,200 runs) in under 45 minutes with --jobs 2: one run of each of
+- the experiment-A sweep (1,200 runs) in under 15 minutes with --jobs 2: one run of each of
   its 24 points, run by the study engine on two processes, gives runs per minute, the
   projected time of the sweep, and that on M cores.
 """
@@ -23,8 +25,12 @@ from mascot.run.scenarios import load_scenario
 from mascot.scenarios.files import EXPERIMENTS_DIR
 
 SOLVE_TARGET_MS = 1.0
-TRIGGER_TARGET_MS = 0.1
-SWEEP_TARGET_MIN = 45.0
+TRIGGER_TARGET_MS = 0.05
+SWEEP_TARGET_MIN = 15.0
+ACADOS_RATIO_TARGET = 0.5
+DEFAULT = "rti (CasADi + DAQP, default)"
+ACADOS = "acados (SQP-RTI + HPIPM)"
+PIQP = "rti (CasADi + piqp)"
 SWEEP_RUNS = 1200
 # A quarter of the figure-eight with experiment A's cost: long enough for stable percentiles,
 # short enough for the converged backend.
@@ -40,15 +46,15 @@ def _mission(sets: list[str]):
 
 def _backends() -> list[tuple[str, list[str]]]:
     cases = [
-        ("rti (CasADi + DAQP, default)", ['nmpc.backend="rti"']),
-        ("rti (CasADi + piqp)", ['nmpc.backend="rti"', 'nmpc.qp_solver="piqp"']),
+        (DEFAULT, ['nmpc.backend="rti"']),
+        (PIQP, ['nmpc.backend="rti"', 'nmpc.qp_solver="piqp"']),
         ("exact (IPOPT)", ['nmpc.backend="exact"']),
     ]
     try:
         from mascot.controllers.acados_backend import require_acados
 
         require_acados()
-        cases.append(("acados (SQP-RTI + HPIPM)", ['nmpc.backend="acados"']))
+        cases.append((ACADOS, ['nmpc.backend="acados"']))
     except ImportError:
         pass
     return cases
@@ -75,7 +81,7 @@ def benchmarks(quick: bool = False) -> list[BenchRow]:
     loop = [*SOLVE_LOOP, f"path.laps={0.1 if quick else 0.25}"]
     with one_core():
         results = {name: _mission([*loop, *sets]) for name, sets in _backends()}
-    default = results["rti (CasADi + DAQP, default)"]
+    default = results[DEFAULT]
     base_ms = float(np.median(default.solve_ms))
     for name, r in results.items():
         med, p95 = float(np.median(r.solve_ms)), float(np.percentile(r.solve_ms, 95))
@@ -89,6 +95,19 @@ def benchmarks(quick: bool = False) -> list[BenchRow]:
                 med <= SOLVE_TARGET_MS if r is default else True,
             )
         )
+    reference = ACADOS if ACADOS in results else PIQP
+    ref_ms = float(np.median(results[reference].solve_ms))
+    rows.append(
+        BenchRow(
+            f"ch6 NMPC solve per agent, 7 neighbours, default against {reference}",
+            f"median {base_ms:.3f} ms",
+            f"{reference} {ref_ms:.3f} ms",
+            base_ms / ref_ms,
+            f"<= {ACADOS_RATIO_TARGET:g}x acados"
+            + ("" if reference == ACADOS else " (not installed: not judged)"),
+            base_ms <= ACADOS_RATIO_TARGET * ref_ms if reference == ACADOS else True,
+        )
+    )
     trig = float(np.median(default.trigger_ms))
     rows.append(
         BenchRow(
