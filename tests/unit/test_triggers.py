@@ -128,3 +128,14 @@ def test_relative_deviation_does_not_depend_on_the_origin(seed, cx, cy):
     a = trajectory_deviation(q, p, origin=here)
     b = trajectory_deviation(q + shift, p + shift, origin=here + shift[:3])
     assert b == pytest.approx(a, rel=1e-6)
+
+
+@given(st.integers(0, 60), st.integers(0, 1000), st.sampled_from([None, 0.1]))
+def test_shared_knowledge_assumes_what_forward_shift_gives(shift, seed, ts):
+    """The store's shifted plans (views of the plan padded once) are (6.14)'s, bit for bit,
+    with either padding and past twice the horizon."""
+    store = SharedKnowledge(ts=ts)
+    store.store(1, 4, plan(seed))
+    np.testing.assert_array_equal(
+        store.assumed(1, 4 + shift), forward_shift(plan(seed), 4, 4 + shift, ts=ts)
+    )

@@ -85,19 +85,20 @@ class SharedKnowledge:
     `ts` given: plans are padded by dead reckoning (see `forward_shift`)."""
 
     def __init__(self, *, ts: float | None = None) -> None:
+        # agent -> (k_b, the plan followed by its padding for H_P more steps): an agent reads
+        # each neighbour's assumed plan several times a step, and a shift of at most H_P is
+        # then a read-only view of it.
         self._plans: dict[int, tuple[int, np.ndarray]] = {}
         self._ts = ts
-        # The shifts asked for at the last two steps, per agent: an agent reads each
-        # neighbour's assumed plan several times a step (its constraints, its reference, and
-        # the reachable set, which starts from the previous step's).
-        self._shifted: dict[int, dict[int, np.ndarray]] = {}
 
     def store(self, agent: int, k_b: int, plan: np.ndarray) -> None:
         """Agent `agent` broadcast `plan` at step k_b (a newer broadcast replaces an older)."""
         known = self._plans.get(agent)
         if known is None or k_b >= known[0]:
-            self._plans[agent] = (k_b, np.array(plan, dtype=float))
-            self._shifted.pop(agent, None)
+            plan = np.array(plan, dtype=float)
+            padded = np.concatenate([plan, forward_shift(plan, 0, len(plan), ts=self._ts)])
+            padded.flags.writeable = False  # shared by every reader
+            self._plans[agent] = (k_b, padded)
 
     def last_broadcast(self, agent: int) -> int | None:
         known = self._plans.get(agent)
@@ -107,12 +108,9 @@ class SharedKnowledge:
         """Agent `agent`'s trajectory as everyone assumes it at step k, Eq. (6.14)."""
         if agent not in self._plans:
             raise KeyError(f"no plan of agent {agent} has been received")
-        cached = self._shifted.setdefault(agent, {})
-        if k not in cached:
-            k_b, plan = self._plans[agent]
-            shifted = forward_shift(plan, k_b, k, ts=self._ts)
-            shifted.flags.writeable = False  # shared by every reader of this step
-            for old in [s for s in cached if s < k - 1]:
-                del cached[old]
-            cached[k] = shifted
-        return cached[k]
+        k_b, padded = self._plans[agent]
+        horizon = len(padded) // 2
+        shift = k - k_b
+        if 0 <= shift <= horizon:
+            return padded[shift : shift + horizon]
+        return forward_shift(padded[:horizon], k_b, k, ts=self._ts)
