@@ -137,3 +137,30 @@ def test_the_mission_is_done_once_the_swarm_has_passed_below_the_area():
     assert p.done
     p.observe(1, np.array([[50.0, -4.0], [60.0, -4.0]]), HALF)  # its top at y = 1: inside
     assert not p.done
+
+
+def test_outside_metrics_measure_the_flight_beyond_the_area():
+    """The leader outside the area, the footprint area outside it and the depth below it, on
+    hand-made flights over the 10 m square (its boundary counts as inside)."""
+    from types import SimpleNamespace
+
+    from mascot.systems.online_planner.metrics import outside_area
+
+    square = shapely.box(0.0, 0.0, 10.0, 10.0)
+
+    def flight(xy, half):
+        xy = np.asarray(xy, dtype=float)
+        return SimpleNamespace(area_polygon=square, area_bounds=square.bounds, positions=xy,
+                               half_sides=np.full(xy.shape[:2], half))  # fmt: skip
+
+    inside = flight([[[5.0, 5.0]], [[5.0, 1.0]], [[0.0, 5.0]]], 1.0)  # one on the boundary
+    assert outside_area(inside) == {
+        "leader_outside_area_fraction": 0.0,
+        "footprint_outside_area_fraction": pytest.approx(1 / 6),  # half of one of 3 squares
+        "leader_below_area_m": 0.0,
+    }
+    below = flight([[[5.0, 5.0], [5.0, 7.0]], [[5.0, -2.5], [5.0, 7.0]]], 1.0)
+    out = outside_area(below)
+    assert out["leader_outside_area_fraction"] == 0.5
+    assert out["footprint_outside_area_fraction"] == pytest.approx(0.25)  # 1 of 4 squares
+    assert out["leader_below_area_m"] == 2.5

@@ -8,13 +8,14 @@ footprints at every sample), independent of what the leader's planner believed.
 from __future__ import annotations
 
 import numpy as np
+import shapely
 
 from mascot.metrics.coverage import rising_edges
 from mascot.metrics.coverage_grid import CoverageGrid
 from mascot.swarm.leader_follower.metrics import leader_follower_metrics
 from mascot.systems.online_planner.result import CoverageResult
 
-__all__ = ["ABOVE_TOLERANCE_M", "coverage_grid", "coverage_metrics"]
+__all__ = ["ABOVE_TOLERANCE_M", "coverage_grid", "coverage_metrics", "outside_area"]
 
 # An agent "flies above the altitude its bandwidth supports" when z > z_ref(b) + this: half a
 # metre is a 5-8 % larger footprint (and bit rate per pixel) at the ch. 5 altitudes of 6-15 m.
@@ -54,6 +55,26 @@ def _swath(result: CoverageResult) -> dict[str, float | None]:
     }
 
 
+def outside_area(result: CoverageResult) -> dict[str, float]:
+    """Where the swarm flew beyond the area: the fraction of samples with the leader outside
+    it (its boundary counts as inside), the share of the footprint area flown (every agent,
+    every sample; overlaps counted each time) that lies outside it, and how far the leader
+    went below the area's lowest point, m (0 if never)."""
+    area = result.area_polygon
+    xy, half = result.positions[:, :, :2], result.half_sides
+    leader_out = ~shapely.intersects_xy(area, xy[:, 0, 0], xy[:, 0, 1])
+    boxes = shapely.box(*(xy - half[..., None]).T.reshape(2, -1),
+                        *(xy + half[..., None]).T.reshape(2, -1))  # fmt: skip
+    total = float(shapely.area(boxes).sum())
+    inside = float(shapely.area(shapely.intersection(boxes, area)).sum())
+    below = result.area_bounds[1] - float(xy[:, 0, 1].min())
+    return {
+        "leader_outside_area_fraction": float(leader_out.mean()),
+        "footprint_outside_area_fraction": 1.0 - inside / total if total > 0 else 0.0,
+        "leader_below_area_m": max(0.0, below),
+    }
+
+
 def coverage_metrics(
     result: CoverageResult, *, transient_s: float, cell_m: float
 ) -> dict[str, object]:
@@ -81,4 +102,5 @@ def coverage_metrics(
         "swath_width_m": _swath(result),
         "above_supported_altitude_fraction": above.mean(axis=0).tolist(),
         "altitude_toward_reference_fraction": float(toward[far].mean()) if far.any() else None,
+        **outside_area(result),
     }
