@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from typing import Literal, Protocol
 
+import numba
 import numpy as np
 import piqp
 
@@ -51,30 +52,108 @@ class PiqpQp:
 
 # DAQP reads bounds at or beyond this magnitude as infinite.
 _DAQP_INF = 1e30
+# A row is dropped only if the variable box keeps it at least this far (relative to its bound)
+# from binding: room for round-off in the interval sums and for DAQP's primal tolerance (1e-6)
+# on the box itself.
+_IMPLIED_MARGIN = 1e-6
+
+
+@numba.njit(cache=True)
+def implied_by_box(G, h_l, h_u, x_l, x_u) -> np.ndarray:
+    """(m,) bool: the rows of h_l <= G w <= h_u that every w of the box x_l <= w <= x_u meets,
+    by interval arithmetic (the extremes of G_i w over a box are at its corners, column by
+    column; bounds at or beyond `_DAQP_INF` are infinite). Dropping them leaves the feasible
+    set, hence the minimiser of a strictly convex QP, unchanged."""
+    m, n = G.shape
+    implied = np.empty(m, dtype=np.bool_)
+    for i in range(m):
+        lo, hi = 0.0, 0.0  # the smallest and largest G_i w over the box
+        for j in range(n):
+            g = G[i, j]
+            if g > 0.0:
+                lo += -np.inf if x_l[j] <= -_DAQP_INF else g * x_l[j]
+                hi += np.inf if x_u[j] >= _DAQP_INF else g * x_u[j]
+            elif g < 0.0:
+                lo += -np.inf if x_u[j] >= _DAQP_INF else g * x_u[j]
+                hi += np.inf if x_l[j] <= -_DAQP_INF else g * x_l[j]
+        lower_met = h_l[i] <= -_DAQP_INF or lo >= h_l[i] + _IMPLIED_MARGIN * (1.0 + abs(h_l[i]))
+        upper_met = h_u[i] >= _DAQP_INF or hi <= h_u[i] - _IMPLIED_MARGIN * (1.0 + abs(h_u[i]))
+        implied[i] = lower_met and upper_met
+    return implied
 
 
 class DaqpQp:
+    """DAQP on the QP in the variables z = L'w (P = L L'), where the cost is 1/2 |z|^2.
+
+    DAQP's own setup factors P and forms G L^-T with plain C loops; for a dense P that was
+    most of its time (ch. 6 agent, 69 variables, 249 rows, DAQP's own timers: median setup
+    0.3 ms, iterations 7 us). With
+    the identity Hessian it only copies and scales the rows, and the factorisation and the
+    triangular solve run in LAPACK/BLAS. The box on w becomes n general rows (L^-T), and
+    general rows the box implies (`implied_by_box`: most collision rows of a ch. 6 agent, whose
+    neighbours are out of reach at the early stages) are left out. A P that LAPACK cannot
+    factor goes to DAQP as it is (DAQP regularises it).
+    """
+
     def __init__(self) -> None:
         import daqp
+        from scipy.linalg import blas, lapack
 
-        self._daqp = daqp
+        self._daqp, self._blas, self._lapack = daqp, blas, lapack
         self._sense: np.ndarray | None = None
+        self._eye = np.zeros((0, 0))
 
     def solve(self, P, c, G, h_l, h_u, x_l, x_u):
+        n = len(c)
+        if self._sense is None or len(self._sense) != n + len(h_l):
+            self._sense = np.zeros(n + len(h_l), dtype=np.int32)
+        if len(self._eye) != n:
+            self._eye = np.eye(n)
+        factor, info = self._lapack.dpotrf(P, lower=1, clean=0)
+        if info != 0:
+            return self._solve_as_is(P, c, G, h_l, h_u, x_l, x_u)
+        keep = np.flatnonzero(~implied_by_box(G, h_l, h_u, x_l, x_u))
+        rows = n + len(keep)
+        constraints = np.empty((rows, n), order="F")  # [I; G_kept] L^-T, in place
+        constraints[:n] = self._eye
+        constraints[n:] = G[keep]
+        constraints = self._blas.dtrsm(
+            1.0, factor, constraints, side=1, lower=1, trans_a=1, overwrite_b=1
+        )
+        upper = np.minimum(np.concatenate([x_u, h_u[keep]]), _DAQP_INF)
+        lower = np.maximum(np.concatenate([x_l, h_l[keep]]), -_DAQP_INF)
+        kept = np.concatenate([np.arange(n), n + keep])
+        z, _, flag, info = self._daqp.solve(
+            self._eye,
+            self._blas.dtrsv(factor, c, lower=1),  # L^-1 c
+            np.ascontiguousarray(constraints),
+            upper,
+            lower,
+            self._sense[kept],
+        )
+        self._sense[:] = 0  # a dropped row is inactive
+        if flag <= 0:
+            return None, f"daqp exit flag {flag}"
+        self._sense[kept] = _active_set(info["lam"])  # the next solve starts from it
+        return self._blas.dtrsv(factor, np.asarray(z), lower=1, trans=1), f"daqp exit flag {flag}"
+
+    def _solve_as_is(self, P, c, G, h_l, h_u, x_l, x_u):
         upper = np.minimum(np.concatenate([x_u, h_u]), _DAQP_INF)
         lower = np.maximum(np.concatenate([x_l, h_l]), -_DAQP_INF)
-        if self._sense is None or len(self._sense) != len(upper):
-            self._sense = np.zeros(len(upper), dtype=np.int32)
         x, _, flag, info = self._daqp.solve(
             np.ascontiguousarray(P), c, np.ascontiguousarray(G), upper, lower, self._sense
         )
         if flag <= 0:
             self._sense[:] = 0
             return None, f"daqp exit flag {flag}"
-        # Start the next solve from this active set (DAQP's sense bits: 1 active, 2 lower).
-        lam = np.asarray(info["lam"])
-        self._sense = np.where(lam > 0.0, 1, np.where(lam < 0.0, 3, 0)).astype(np.int32)
+        self._sense = _active_set(info["lam"])
         return np.asarray(x, dtype=float), f"daqp exit flag {flag}"
+
+
+def _active_set(lam) -> np.ndarray:
+    """DAQP's warm-start sense of each row from its multiplier (sense bits: 1 active, 2 lower)."""
+    lam = np.asarray(lam)
+    return np.where(lam > 0.0, 1, np.where(lam < 0.0, 3, 0)).astype(np.int32)
 
 
 def make_qp(name: QpName) -> DenseQp:
