@@ -82,60 +82,76 @@ def implied_by_box(G, h_l, h_u, x_l, x_u) -> np.ndarray:
     return implied
 
 
+@numba.njit(cache=True)
+def _reduced_problem(G, h_l, h_u, x_l, x_u, sense):
+    """The rows DAQP gets, in one pass (each NumPy call here costs microseconds): C = [I; G_kept]
+    (F-order, for the in-place triangular solve), its bounds clipped to DAQP's infinity, the
+    warm-start sense of each, and their indices in [box; G]."""
+    m, n = G.shape
+    keep = np.flatnonzero(~implied_by_box(G, h_l, h_u, x_l, x_u))
+    rows = n + len(keep)
+    C = np.zeros((n, rows)).T
+    upper, lower = np.empty(rows), np.empty(rows)
+    kept = np.empty(rows, dtype=np.int64)
+    for i in range(n):
+        C[i, i] = 1.0
+        upper[i], lower[i], kept[i] = min(x_u[i], _DAQP_INF), max(x_l[i], -_DAQP_INF), i
+    for k in range(len(keep)):
+        r = keep[k]
+        C[n + k, :] = G[r, :]
+        upper[n + k], lower[n + k] = min(h_u[r], _DAQP_INF), max(h_l[r], -_DAQP_INF)
+        kept[n + k] = n + r
+    return C, upper, lower, sense[kept], kept
+
+
+@numba.njit(cache=True)
+def _warm_start(sense, kept, lam):
+    """Start the next solve from this active set (DAQP's sense bits: 1 active, 2 lower); a
+    dropped row is inactive."""
+    sense[:] = 0
+    for k in range(len(kept)):
+        sense[kept[k]] = 1 if lam[k] > 0.0 else (3 if lam[k] < 0.0 else 0)
+
+
 class DaqpQp:
     """DAQP on the QP in the variables z = L'w (P = L L'), where the cost is 1/2 |z|^2.
 
     DAQP's own setup factors P and forms G L^-T with plain C loops; for a dense P that was
     most of its time (ch. 6 agent, 69 variables, 249 rows, DAQP's own timers: median setup
-    0.3 ms, iterations 7 us). With
-    the identity Hessian it only copies and scales the rows, and the factorisation and the
-    triangular solve run in LAPACK/BLAS. The box on w becomes n general rows (L^-T), and
-    general rows the box implies (`implied_by_box`: most collision rows of a ch. 6 agent, whose
-    neighbours are out of reach at the early stages) are left out. A P that LAPACK cannot
-    factor goes to DAQP as it is (DAQP regularises it).
+    0.3 ms, iterations 7 us). With the identity Hessian it only copies and scales the rows,
+    and the factorisation and the triangular solve run in LAPACK/BLAS. The box on w becomes n
+    general rows (L^-T), and general rows the box implies (`implied_by_box`: most collision
+    rows of a ch. 6 agent, whose neighbours are out of reach at the early stages) are left
+    out. A P that LAPACK cannot factor goes to DAQP as it is (DAQP regularises it).
     """
 
     def __init__(self) -> None:
         import daqp
         from scipy.linalg import blas, lapack
 
-        self._daqp, self._blas, self._lapack = daqp, blas, lapack
-        self._sense: np.ndarray | None = None
+        self._daqp = daqp
+        self._potrf, self._trsm, self._trsv = lapack.dpotrf, blas.dtrsm, blas.dtrsv
+        self._sense = np.zeros(0, dtype=np.int32)
         self._eye = np.zeros((0, 0))
 
     def solve(self, P, c, G, h_l, h_u, x_l, x_u):
         n = len(c)
-        if self._sense is None or len(self._sense) != n + len(h_l):
+        if len(self._sense) != n + len(h_l):
             self._sense = np.zeros(n + len(h_l), dtype=np.int32)
-        if len(self._eye) != n:
             self._eye = np.eye(n)
-        factor, info = self._lapack.dpotrf(P, lower=1, clean=0)
+        factor, info = self._potrf(P, lower=1, clean=0)
         if info != 0:
             return self._solve_as_is(P, c, G, h_l, h_u, x_l, x_u)
-        keep = np.flatnonzero(~implied_by_box(G, h_l, h_u, x_l, x_u))
-        rows = n + len(keep)
-        constraints = np.empty((rows, n), order="F")  # [I; G_kept] L^-T, in place
-        constraints[:n] = self._eye
-        constraints[n:] = G[keep]
-        constraints = self._blas.dtrsm(
-            1.0, factor, constraints, side=1, lower=1, trans_a=1, overwrite_b=1
-        )
-        upper = np.minimum(np.concatenate([x_u, h_u[keep]]), _DAQP_INF)
-        lower = np.maximum(np.concatenate([x_l, h_l[keep]]), -_DAQP_INF)
-        kept = np.concatenate([np.arange(n), n + keep])
+        C, upper, lower, sense, kept = _reduced_problem(G, h_l, h_u, x_l, x_u, self._sense)
+        C = self._trsm(1.0, factor, C, side=1, lower=1, trans_a=1, overwrite_b=1)  # C L^-T
         z, _, flag, info = self._daqp.solve(
-            self._eye,
-            self._blas.dtrsv(factor, c, lower=1),  # L^-1 c
-            np.ascontiguousarray(constraints),
-            upper,
-            lower,
-            self._sense[kept],
+            self._eye, self._trsv(factor, c, lower=1), np.ascontiguousarray(C), upper, lower, sense
         )
-        self._sense[:] = 0  # a dropped row is inactive
         if flag <= 0:
+            self._sense[:] = 0
             return None, f"daqp exit flag {flag}"
-        self._sense[kept] = _active_set(info["lam"])  # the next solve starts from it
-        return self._blas.dtrsv(factor, np.asarray(z), lower=1, trans=1), f"daqp exit flag {flag}"
+        _warm_start(self._sense, kept, info["lam"])
+        return self._trsv(factor, z, lower=1, trans=1), f"daqp exit flag {flag}"  # w = L^-T z
 
     def _solve_as_is(self, P, c, G, h_l, h_u, x_l, x_u):
         upper = np.minimum(np.concatenate([x_u, h_u]), _DAQP_INF)
@@ -146,14 +162,8 @@ class DaqpQp:
         if flag <= 0:
             self._sense[:] = 0
             return None, f"daqp exit flag {flag}"
-        self._sense = _active_set(info["lam"])
+        _warm_start(self._sense, np.arange(len(self._sense)), info["lam"])
         return np.asarray(x, dtype=float), f"daqp exit flag {flag}"
-
-
-def _active_set(lam) -> np.ndarray:
-    """DAQP's warm-start sense of each row from its multiplier (sense bits: 1 active, 2 lower)."""
-    lam = np.asarray(lam)
-    return np.where(lam > 0.0, 1, np.where(lam < 0.0, 3, 0)).astype(np.int32)
 
 
 def make_qp(name: QpName) -> DenseQp:
