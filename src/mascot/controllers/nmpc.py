@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
-from typing import Literal, Protocol
+from typing import Literal, NamedTuple, Protocol
 
 import casadi as ca
 import numpy as np
@@ -93,29 +93,56 @@ class NmpcSolver(Protocol):
     def solve(self, w0: np.ndarray, p: np.ndarray) -> SolveResult: ...
 
 
+class _RtiData(NamedTuple):
+    """`_rti_function`'s parts: the CasADi function of (w, p) and the constant part of the
+    Gauss-Newton Hessian."""
+
+    function: ca.Function
+    hess_const: np.ndarray
+
+
 @functools.lru_cache(maxsize=64)
-def _rti_function(problem: NlpProblem) -> ca.Function:
+def _rti_function(problem: NlpProblem) -> _RtiData:
     """The QP data of `RtiSolver` as one CasADi function of (w, p), built once per problem (a
     Monte Carlo study builds the same agent problem thousands of times; each solver gets its
-    own evaluation buffer of it)."""
+    own evaluation buffer of it).
+
+    Outputs: J_v, the residual rows whose Jacobian depends on (w, p) (dense (n_v, n_w)); the
+    gradient; G' (dense (n_w, n_g): column-major, so the buffer is G in C order, as DAQP reads
+    it); g(w, p); lbg, ubg, lbw, ubw. The Hessian J'J splits into J_c'J_c, from the rows
+    whose Jacobian is constant (with a linear prediction model, every tracking residual),
+    computed here once, and J_v'J_v, formed per call. The QP's bounds lbg - g + G w are
+    formed per call too (one matrix-vector product): as SX they were a third of the
+    instructions.
+    """
     w, p, r = problem.w, problem.p, problem.residuals
+    wp = ca.vertcat(w, p)
     jac_r = ca.jacobian(r, w)
-    jac_g = ca.jacobian(problem.g, w)
-    hess = ca.mtimes(jac_r.T, jac_r) + HESSIAN_REGULARISATION * ca.SX.eye(problem.n_w)
-    grad = ca.mtimes(jac_r.T, r - ca.mtimes(jac_r, w)) + problem.linear_cost
-    offset = problem.g - ca.mtimes(jac_g, w)
+    varying = [i for i in range(r.numel()) if ca.depends_on(jac_r[i, :], wp)]
+    const = sorted(set(range(r.numel())) - set(varying))
+    jac_c = np.array(ca.evalf(jac_r[const, :]), dtype=float).reshape(len(const), problem.n_w)
+    hess_const = jac_c.T @ jac_c + HESSIAN_REGULARISATION * np.eye(problem.n_w)
+    jac_v = jac_r[varying, :]
+    # Rows with a constant Jacobian are affine in w: their part of J'(r - J w) is J_c' r_c(0, p).
+    r_c0 = ca.substitute(r[const], w, ca.DM.zeros(problem.n_w))
+    grad = (
+        ca.mtimes(ca.DM(jac_c).T, r_c0)
+        + ca.mtimes(jac_v.T, r[varying] - ca.mtimes(jac_v, w))
+        + problem.linear_cost
+    )
     outputs = [
-        ca.densify(hess),
+        ca.densify(jac_v),
         ca.densify(grad),
-        ca.densify(jac_g),
-        ca.densify(problem.lbg - offset),
-        ca.densify(problem.ubg - offset),
+        ca.densify(ca.jacobian(problem.g, w).T),
+        ca.densify(problem.g),
+        ca.densify(problem.lbg),
+        ca.densify(problem.ubg),
         ca.densify(problem.lbw),
         ca.densify(problem.ubw),
     ]
     # Common subexpressions computed once (the same operations on the same values: the same
     # numbers, about 10 % fewer instructions for the ch. 4 and ch. 6 problems).
-    return ca.Function("rti_qp", [w, p], ca.cse(outputs))
+    return _RtiData(ca.Function("rti_qp", [w, p], ca.cse(outputs)), hess_const)
 
 
 class RtiSolver:
@@ -144,33 +171,37 @@ class RtiSolver:
         if levenberg_marquardt < 0:
             raise ValueError(f"levenberg_marquardt must be >= 0, got {levenberg_marquardt}")
         self._lm = float(levenberg_marquardt)
-        self._qp_data = _rti_function(problem)
-        # Evaluate into preallocated arrays (CasADi's buffer interface): converting seven DM
+        function, self._hess_const = _rti_function(problem)
+        # Evaluate into preallocated arrays (CasADi's buffer interface): converting the DM
         # outputs to NumPy cost more than the QP solve itself. Dense outputs are column-major.
         self._w0 = np.zeros(problem.n_w)
         self._p = np.zeros(problem.n_p)
-        self._buffer, self._evaluate = self._qp_data.buffer()
+        self._buffer, self._evaluate = function.buffer()
         self._buffer.set_arg(0, memoryview(self._w0))
         self._buffer.set_arg(1, memoryview(self._p))
         self._out = []
-        for j in range(self._qp_data.n_out()):
-            rows, cols = self._qp_data.size_out(j)
-            flat = np.zeros(rows * cols)
+        for j in range(function.n_out()):
+            flat = np.zeros(function.numel_out(j))
             self._buffer.set_res(j, memoryview(flat))
-            self._out.append(flat.reshape((rows, cols), order="F"))
+            self._out.append(flat)
+        n_v = function.size1_out(0)
+        self._jac_v = self._out[0].reshape((n_v, problem.n_w), order="F")
+        self._jac_g = self._out[2].reshape((-1, problem.n_w))  # G' column-major: G in C order
+        self._hess = np.zeros((problem.n_w, problem.n_w))
         self._qp = qp_solvers.make_qp(qp)
 
     def solve(self, w0: np.ndarray, p: np.ndarray) -> SolveResult:
         self._w0[:] = w0
         self._p[:] = p
         self._evaluate()
-        hess, grad, jac, lo, hi, lbw, ubw = self._out
+        _, grad, _, g, lbg, ubg, lbw, ubw = self._out
+        hess = np.matmul(self._jac_v.T, self._jac_v, out=self._hess)
+        hess += self._hess_const
         if self._lm:  # in place: the buffers are rewritten by the next evaluation
-            hess.ravel(order="F")[:: len(hess) + 1] += self._lm
-            grad[:, 0] -= self._lm * self._w0
-        x, status = self._qp.solve(
-            hess, grad.ravel(), jac, lo.ravel(), hi.ravel(), lbw.ravel(), ubw.ravel()
-        )
+            hess.ravel()[:: len(hess) + 1] += self._lm
+            grad -= self._lm * self._w0
+        offset = self._jac_g @ self._w0 - g  # G w0 - g(w0): the linearised rows' offset
+        x, status = self._qp.solve(hess, grad, self._jac_g, lbg + offset, ubg + offset, lbw, ubw)
         if x is None:
             return SolveResult(w=np.asarray(w0, dtype=float), success=False, status=status)
         return SolveResult(w=x, success=True, status=status)
