@@ -84,24 +84,23 @@ def implied_by_box(G, h_l, h_u, x_l, x_u) -> np.ndarray:
 
 @numba.njit(cache=True)
 def _reduced_problem(G, h_l, h_u, x_l, x_u, sense):
-    """The rows DAQP gets, in one pass (each NumPy call here costs microseconds): C = [I; G_kept]
-    (F-order, for the in-place triangular solve), its bounds clipped to DAQP's infinity, the
-    warm-start sense of each, and their indices in [box; G]."""
+    """The rows DAQP gets, in one pass (each NumPy call here costs microseconds): G_kept
+    (F-order, for the in-place triangular solve), the bounds of [box; G_kept] clipped to
+    DAQP's infinity, the warm-start sense of each, and their indices in [box; G]."""
     m, n = G.shape
     keep = np.flatnonzero(~implied_by_box(G, h_l, h_u, x_l, x_u))
     rows = n + len(keep)
-    C = np.zeros((n, rows)).T
+    G_kept = np.empty((n, len(keep))).T
     upper, lower = np.empty(rows), np.empty(rows)
     kept = np.empty(rows, dtype=np.int64)
     for i in range(n):
-        C[i, i] = 1.0
         upper[i], lower[i], kept[i] = min(x_u[i], _DAQP_INF), max(x_l[i], -_DAQP_INF), i
     for k in range(len(keep)):
         r = keep[k]
-        C[n + k, :] = G[r, :]
+        G_kept[k, :] = G[r, :]
         upper[n + k], lower[n + k] = min(h_u[r], _DAQP_INF), max(h_l[r], -_DAQP_INF)
         kept[n + k] = n + r
-    return C, upper, lower, sense[kept], kept
+    return G_kept, upper, lower, sense[kept], kept
 
 
 @numba.njit(cache=True)
@@ -133,19 +132,33 @@ class DaqpQp:
         self._potrf, self._trsm, self._trsv = lapack.dpotrf, blas.dtrsm, blas.dtrsv
         self._sense = np.zeros(0, dtype=np.int32)
         self._eye = np.zeros((0, 0))
+        self._P = np.zeros((0, 0))  # the P that `_factor` and `_box` belong to
 
     def solve(self, P, c, G, h_l, h_u, x_l, x_u):
         n = len(c)
         if len(self._sense) != n + len(h_l):
             self._sense = np.zeros(n + len(h_l), dtype=np.int32)
             self._eye = np.eye(n)
-        factor, info = self._potrf(P, lower=1, clean=0)
-        if info != 0:
-            return self._solve_as_is(P, c, G, h_l, h_u, x_l, x_u)
-        C, upper, lower, sense, kept = _reduced_problem(G, h_l, h_u, x_l, x_u, self._sense)
-        C = self._trsm(1.0, factor, C, side=1, lower=1, trans_a=1, overwrite_b=1)  # C L^-T
+        # Where P does not change from solve to solve (no residual with a varying Jacobian:
+        # ch. 6 experiments B and C), its factor and the box rows L^-T are kept.
+        if self._P.shape != P.shape or not np.array_equal(P, self._P):
+            factor, info = self._potrf(P, lower=1, clean=0)
+            if info != 0:
+                self._P = np.zeros((0, 0))
+                return self._solve_as_is(P, c, G, h_l, h_u, x_l, x_u)
+            self._factor, self._P = factor, np.array(P)
+            self._box = self._trsm(1.0, factor, self._eye, side=1, lower=1, trans_a=1)
+        factor = self._factor
+        G_kept, upper, lower, sense, kept = _reduced_problem(G, h_l, h_u, x_l, x_u, self._sense)
+        if len(G_kept):
+            G_kept = self._trsm(1.0, factor, G_kept, side=1, lower=1, trans_a=1, overwrite_b=1)
         z, _, flag, info = self._daqp.solve(
-            self._eye, self._trsv(factor, c, lower=1), np.ascontiguousarray(C), upper, lower, sense
+            self._eye,
+            self._trsv(factor, c, lower=1),  # L^-1 c
+            np.vstack((self._box, G_kept)),  # [I; G_kept] L^-T, in C order
+            upper,
+            lower,
+            sense,
         )
         if flag <= 0:
             self._sense[:] = 0
