@@ -121,7 +121,7 @@ class DaqpQp:
     and the factorisation and the triangular solve run in LAPACK/BLAS. The box on w becomes n
     general rows (L^-T), and general rows the box implies (`implied_by_box`: most collision
     rows of a ch. 6 agent, whose neighbours are out of reach at the early stages) are left
-    out. A P that LAPACK cannot factor goes to DAQP as it is (DAQP regularises it).
+    out. A P that LAPACK cannot factor, or a solve that fails in z, goes to DAQP as it is.
     """
 
     def __init__(self) -> None:
@@ -161,8 +161,9 @@ class DaqpQp:
             sense,
         )
         if flag <= 0:
-            self._sense[:] = 0
-            return None, f"daqp exit flag {flag}"
+            # Seen with nmpc.collision_l2 = 1e-308 (a slack left with only the 1e-8
+            # regularisation, so L is badly scaled): DAQP on the QP as it is solves it.
+            return self._solve_as_is(P, c, G, h_l, h_u, x_l, x_u)
         _warm_start(self._sense, kept, info["lam"])
         return self._trsv(factor, z, lower=1, trans=1), f"daqp exit flag {flag}"  # w = L^-T z
 
