@@ -26,9 +26,10 @@ Choices where the thesis is open (docs/thesis-notes.md, ch. 5):
   union shapes that overlap the current one laterally. Here they are the shapes since the current
   lane's turn began: the overall polygon is what was covered before that turn, so p measures the
   overlap with the previous lanes (or the border), never with the lane being flown.
-- *Turn length*: Eq. (5.6) with V in metres and the thesis' gamma = 15 moves the swarm down by
-  gamma V dy_max = 1.5 V per turn with the default dy_max = 0.1 m, farther than the union shape
-  is high, which leaves a strip uncovered beside every turn. `turn_end = "overlap"` (the
+- *Turn length*: Eq. (5.6) counts ceil(gamma V) steps of d_y = -dy_max, but the reference is
+  re-anchored at the leader every sample and the leader is capped at 0.7 m/s (0.07 m per
+  sample), so a turn moves the swarm down about 1.05 V at the thesis' gamma = 15, not
+  gamma V dy_max = 1.5 V (docs/thesis-notes.md, ch. 5, measured). `turn_end = "overlap"` (the
   default) ends a turn earlier, as soon as the union shape's projected overlap with what was
   covered before the turn falls below the middle of [L_thr, H_thr]; `"steps"` is Eq. (5.6) as
   printed.
