@@ -155,15 +155,6 @@ CASES = {
         words=("path.waypoints_m",),
     ),  # fmt: skip
     "np-zero": Case(SCEN, CH4, ("nmpc.np=0",), words=("nmpc.np",)),
-    "et-feedforward-not-a-bool": Case(
-        SCEN, CH6, ("formation.feedforward=1",), words=("formation.feedforward",)
-    ),
-    "et-start-margin-negative": Case(
-        SCEN, CH6, ("swarm.start_margin_m=-0.1",), words=("swarm.start_margin_m", "[0, 10] m")
-    ),
-    "et-padding-unknown": Case(
-        SCEN, CH6, ('comm.padding="linear"',), words=("comm.padding", "hold", "extrapolate")
-    ),
     # another path kind on a file of the sine path: its keys named as the sine path's, once
     "road-on-the-sine-file": Case(
         SCEN,
@@ -543,6 +534,15 @@ CASES = {
     "et-loss-one": Case(SCEN, CH6, ("comm.loss=1",), words=("comm.loss", "less than 1")),
     "et-delay-negative": Case(SCEN, CH6, ("comm.delay_steps=-1",), words=("comm.delay_steps",)),
     "et-period-zero": Case(SCEN, CH6, ("comm.period=0",), words=("comm.period",)),
+    "et-feedforward-not-a-bool": Case(
+        SCEN, CH6, ("formation.feedforward=1",), words=("formation.feedforward",)
+    ),
+    "et-start-margin-negative": Case(
+        SCEN, CH6, ("swarm.start_margin_m=-0.1",), words=("swarm.start_margin_m", "[0, 10] m")
+    ),
+    "et-padding-unknown": Case(
+        SCEN, CH6, ('comm.padding="linear"',), words=("comm.padding", "hold", "extrapolate")
+    ),
     "et-path-faster-than-v-max": Case(
         SCEN, CH6, ("path.speed_mps=1.5",), words=("path.speed_mps", "nmpc.v_max_mps")
     ),

@@ -117,7 +117,6 @@ class DmpcAgent:
         self.ts = ts
         self.horizon = horizon
         self.trigger = trigger
-        self.d_min = d_min
         self.altitude_map = altitude_map
         self.reference = reference
         self.offset = offset
@@ -125,9 +124,12 @@ class DmpcAgent:
         self.v_max = v_max
         self.feedforward = feedforward
         self.reachable = reachable
-        if reachable is not None:  # the farthest one step's command moves a drone at rest
+        # The distance each stage keeps from the neighbours; with the reachable set, stage 1
+        # keeps it from the whole set: d_min + the farthest one step's command moves a drone.
+        self._stage_d_min = np.full(horizon + 1, d_min)
+        if reachable is not None and horizon >= 1:
             push = reachable.step(np.zeros(6), np.array([v_max, v_max, v_max]))[:3]
-            self._reach_m = float(np.linalg.norm(push))
+            self._stage_d_min[1] += float(np.linalg.norm(push))
         self._others = [j for j in range(n_agents) if j != index]
         self._far = np.full((horizon + 1, 3), FAR_M)
         v = np.full(3, v_max)
@@ -225,10 +227,9 @@ class DmpcAgent:
         planned, others = self._neighbours(k, here)
         z_bw = self.altitude_map(measurement.bandwidth)
         ref, v_ref = self._reference(t, k, here)
-        d_min = np.full(self.horizon + 1, self.d_min)
-        if self.reachable is not None and self.horizon >= 1:
-            d_min[1] += self._reach_m  # stage 1 keeps d_min from the whole reachable set
-        params = self.layout.pack(ref, v_ref, z_bw, measurement.bandwidth, d_min, others)
+        params = self.layout.pack(
+            ref, v_ref, z_bw, measurement.bandwidth, self._stage_d_min, others
+        )
         start = time.perf_counter()
         sol = self.solver.solve(np.concatenate([state, self._u_prev]), params)
         solve_ms = 1e3 * (time.perf_counter() - start)
