@@ -232,10 +232,9 @@ def _mean(values: list[float]) -> float:
     return float(np.mean(values))
 
 
-def _vs_baseline(by_eps: dict, e: str, key: str = "rmse_m", base: dict | None = None) -> float:
-    """The RMSE of point e against the time-triggered one (`base`, else eps = 0), %."""
-    tt = by_eps["0.00"] if base is None else base
-    return 100.0 * (_mean(by_eps[e][key]) / _mean(tt[key]) - 1.0)
+def _vs_baseline(by_eps: dict, e: str, key: str = "rmse_m") -> float:
+    """The RMSE (`key`) of point e against the time-triggered one (eps = 0), %."""
+    return 100.0 * (_mean(by_eps[e][key]) / _mean(by_eps["0.00"][key]) - 1.0)
 
 
 def _closest_rho(by_k: dict, rho: float) -> str:
