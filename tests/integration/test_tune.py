@@ -189,7 +189,7 @@ def test_a_tuning_whose_every_trial_fails_exits_1_without_best_toml(tiny, tmp_pa
 def test_sensitivity_writes_one_row_per_value_and_the_figure(mascot, tiny, tmp_path):
     values = "0.001,0.1"
     proc = mascot("sensitivity", tiny, "--weight", "w_du", "--values", values, "--max-time",
-                  "60", "--jobs", "2", cwd=tmp_path)  # fmt: skip
+                  "60", "--jobs", "2", "--centre", "scenario", cwd=tmp_path)  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     out = tmp_path / "out" / "sensitivity-tiny-w_du"
     data = json.loads((out / "sensitivity.json").read_text())
@@ -231,6 +231,34 @@ def test_a_weight_the_costs_disagree_on_gets_a_run_of_the_scenario_itself(tiny):
     assert "stopped at the 800 s limit" in labels and "the scenario's w_z = 2, 3" in labels
 
 
+def test_the_sensitivity_centre_is_the_thesis_optimum_and_set_wins(tiny):
+    """`--centre thesis` (the default): every cost that has a shared weight gets the thesis'
+    Optuna value (Sec. 5.7.1) but the varied one, which gets each value; a --set still wins;
+    and `mascot reproduce ch5` centres its sensitivity runs there too."""
+    from mascot.systems.online_planner.study import SENSITIVITY, ch5_runs
+    from mascot.systems.online_planner.tuning import THESIS_OPTIMUM
+
+    inp = load_online_scenario(tiny, ["nmpc.weights.leader_tracking.w_p=7.0"], "sensitivity",
+                               centre=THESIS_OPTIMUM)  # fmt: skip
+    plan, own, label = _plan_sensitivity(inp, "w_u", [0.1, 1.0], 800.0)
+    assert own == [0.4] and label == "scenario"
+    for spec, w_u in zip(plan, (0.1, 1.0, 0.4), strict=True):
+        for cost, weights in spec.scenario["nmpc"]["weights"].items():
+            for name, value in weights.items():
+                want = w_u if name == "w_u" else THESIS_OPTIMUM[name]
+                if (cost, name) == ("leader_tracking", "w_p"):
+                    want = 7.0
+                assert value == want, (cost, name)
+    runs = {r.label: r for r in ch5_runs(quick=True)}
+    for weight in SENSITIVITY:
+        name = next(n for n in runs if n.startswith(f"sensitivity_{weight}_"))
+        value = float(name.rsplit("_", 1)[1])
+        sets = dict(s.split("=", 1) for s in runs[name].overrides if s.startswith("nmpc.weights"))
+        for key, text in sets.items():
+            w = key.rsplit(".", 1)[1]
+            assert float(text) == (value if w == weight else THESIS_OPTIMUM[w]), key
+
+
 SINE = "ch4_sine_n3"
 BAD = [
     (("sensitivity", "{tiny}", "--weight", "w_x", "--values", "0.1"),
@@ -242,6 +270,8 @@ BAD = [
     (("sensitivity", "{tiny}", "--weight", "w_u", "--values", "0.1,-1"), ["--values", "> 0"]),
     (("sensitivity", "{tiny}", "--weight", "w_u", "--values", "0"), ["--values", "> 0"]),
     (("sensitivity", "{tiny}", "--weight", "w_u", "--values", "0.1,1e-1"), ["twice"]),
+    (("sensitivity", "{tiny}", "--weight", "w_u", "--values", "0.1", "--centre", "optuna"),
+     ["--centre", "allowed: thesis, scenario"]),
     (("sensitivity", SINE, "--weight", "w_u", "--values", "0.1"),
      ["mascot sensitivity needs an online_planner scenario (ch. 5), got predefined_path"]),
     (("tune", "{tiny}", "--trials", "0"), ["--trials", ">= 1"]),

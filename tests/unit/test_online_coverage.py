@@ -18,6 +18,8 @@ HALF = np.array([5.0, 5.0])  # two agents' footprints, 10 m squares
 
 
 def planner(area=RECT, **kw) -> OnlineCoveragePlanner:
+    """The planner as printed unless `stay_inside=True` is passed."""
+    kw.setdefault("stay_inside", False)
     a = ConvexArea(area)
     return OnlineCoveragePlanner(a, PlannerSettings(**kw), CoverageGrid(a.polygon, margin_m=20))
 
@@ -164,3 +166,131 @@ def test_outside_metrics_measure_the_flight_beyond_the_area():
     assert out["leader_outside_area_fraction"] == 0.5
     assert out["footprint_outside_area_fraction"] == pytest.approx(0.25)  # 1 of 4 squares
     assert out["leader_below_area_m"] == 2.5
+
+
+# -- staying inside (beyond the thesis, `stay_inside`): an ideal swarm flies the planner's steps
+
+
+def fly(p: OnlineCoveragePlanner, start, offsets, half, max_steps=20_000):
+    """The planner in a loop with a rigid formation that moves by d each step: the leader at
+    `start`, the others at `offsets` from it. (steps flown, (K, 2) leader, (K,) union y_low)."""
+    leader = np.asarray(start, dtype=float)
+    offsets = np.vstack([[0.0, 0.0], offsets])
+    half = np.full(len(offsets), half)
+    path, lows = [], []
+    for k in range(max_steps):
+        centres = leader + offsets
+        p.observe(k, centres, half)
+        path.append(leader.copy())
+        lows.append(float(np.min(centres[:, 1] - half)))
+        if p.done:
+            return k, np.array(path), np.array(lows)
+        leader = leader + p.plan(k, centres, half).d
+    raise AssertionError(f"not done after {max_steps} steps")
+
+
+@st.composite
+def convex_areas(draw):
+    """A convex polygon with its lowest edge horizontal: a base 60-140 m wide on y = 0, a top
+    point 40-100 m high and 1-4 more points above the base, as their convex hull."""
+    w = draw(st.floats(60.0, 140.0))
+    h = draw(st.floats(40.0, 100.0))
+    n = draw(st.integers(1, 4))
+    pts = [(draw(st.floats(-0.3 * w, 1.3 * w)), draw(st.floats(0.3 * h, h))) for _ in range(n)]
+    top = (draw(st.floats(0.0, w)), h)
+    hull = shapely.MultiPoint([(0.0, 0.0), (w, 0.0), top, *pts]).convex_hull
+    ConvexArea(hull)  # the lowest edge is the base
+    return hull
+
+
+FORMATION = np.array([[-6.0, -6.0], [6.0, -6.0]])  # two followers below the leader, abreast
+
+
+def start_of(area: shapely.Polygon, half: float) -> np.ndarray:
+    """The leader at the area's top-left, far enough inside for the formation's footprints."""
+    inner = area.buffer(-(half + 6.0))
+    if inner.is_empty:
+        return None
+    v = np.asarray(inner.exterior.coords)[:-1]
+    top = v[v[:, 1] >= v[:, 1].max() - 1e-6]
+    return top[np.argmin(top[:, 0])]
+
+
+@settings(max_examples=12, deadline=None)
+@given(area=convex_areas(), turn_end=st.sampled_from(["steps", "overlap"]))
+def test_staying_inside_no_turn_goes_below_the_lowest_edge_and_the_leader_stays_in(area, turn_end):
+    """Zero tolerance: with an ideal swarm the union shape never descends below the area's
+    lowest edge and the leader never leaves the area; and the sweep ends (`fly` fails if not).
+    Coverage itself is measured on the flown missions (`ch5_turn_rule_sweep`)."""
+    start = start_of(area, 5.0)
+    if start is None:
+        return
+    a = ConvexArea(area)
+    grid = CoverageGrid(a.polygon, cell_m=0.5, margin_m=25)
+    s = PlannerSettings(dx_max=0.5, dy_max=0.5, turn_end=turn_end, gamma=3.0, stay_inside=True)
+    p = OnlineCoveragePlanner(a, s, grid)
+    _, path, lows = fly(p, start, FORMATION, 5.0)
+    assert lows.min() >= 0.0  # the lowest edge is y = 0
+    assert shapely.intersects_xy(area, path[:, 0], path[:, 1]).all()
+
+
+def test_as_printed_the_swarm_goes_below_a_triangle_and_with_stay_inside_it_does_not():
+    """The finding that made the floor: the printed turn at the sloped border of a triangle
+    runs below the lowest edge."""
+    start = start_of(TRIANGLE, 5.0)
+    lows = {}
+    for stay in (False, True):
+        a = ConvexArea(TRIANGLE)
+        s = PlannerSettings(dx_max=0.5, dy_max=0.5, gamma=3.0, stay_inside=stay)
+        p = OnlineCoveragePlanner(a, s, CoverageGrid(a.polygon, cell_m=0.5, margin_m=40))
+        lows[stay] = fly(p, start, FORMATION, 5.0)[2].min()
+    assert lows[False] < -1.0 and lows[True] >= 0.0
+
+
+def test_a_hole_just_above_the_lowest_edge_does_not_end_the_mission():
+    """The end rule with a planted hole: everything covered but a 4 m strip just above the
+    lowest edge (the edge's own cells covered). As printed the mission is done at once; with
+    stay_inside the lowest lane is flown and covers the hole."""
+    half = np.full(1, 0.0)
+    for stay in (False, True):
+        p = planner(stay_inside=stay, dx_max=0.5, dy_max=0.5, gamma=3.0)
+        xs, ys = p.grid.cell_centres()
+        X, Y = np.meshgrid(xs, ys)
+        hole = p.grid.inside & (Y > 1.0) & (Y < 5.0) & (X > 40.0) & (X < 60.0)
+        planted = p.grid.inside & ~hole
+        p.observe(0, np.column_stack([X[planted], Y[planted]]), np.zeros(planted.sum()))
+        if not stay:
+            assert p.done
+            continue
+        assert not p.done
+        fly(p, [50.0, 40.0], FORMATION, 5.0)
+        assert (p.grid.first_step[hole] >= 0).all() and p.done
+    del half
+
+
+def test_safedist_reaches_a_side_vertex_within_the_union_shapes_band():
+    """A hexagon's right vertex at (100, 30): a union shape over y in [25, 35] with its right
+    edge at x = 97 is past the border on its lowest edge's line (x = 96.7 there: the printed
+    rule turns, leaving the wedge up to the vertex) but 3 m short of the vertex."""
+    hexagon = shapely.Polygon([(20, 0), (80, 0), (100, 30), (80, 60), (20, 60), (0, 30)])
+    centres = np.array([[87.0, 30.0], [92.0, 30.0]])
+    printed = planner(hexagon).plan(0, centres, HALF)
+    inside = planner(hexagon, stay_inside=True).plan(0, centres, HALF)
+    assert printed.turning and not inside.turning
+
+
+def test_cleanup_flies_to_every_hole_left():
+    """With `cleanup` the mission ends only when every cell of the area is covered: holes
+    planted anywhere (here three 3 m squares) are flown to after the sweep."""
+    p = planner(stay_inside=True, cleanup=True, dx_max=0.5, dy_max=0.5)
+    xs, ys = p.grid.cell_centres()
+    X, Y = np.meshgrid(xs, ys)
+    holes = np.zeros_like(p.grid.inside)
+    for cx, cy in ((20.0, 45.0), (70.0, 30.0), (95.0, 10.0)):
+        holes |= (np.abs(X - cx) < 1.5) & (np.abs(Y - cy) < 1.5)
+    planted = p.grid.inside & ~holes
+    p.observe(0, np.column_stack([X[planted], Y[planted]]), np.zeros(planted.sum()))
+    p._swept = True  # the sweep is over; only the clean-up is left
+    assert not p.done
+    fly(p, [50.0, 40.0], np.zeros((0, 2)), 2.0)
+    assert p.grid.coverage_fraction == 1.0

@@ -734,6 +734,15 @@ def sensitivity(
     max_time: Annotated[
         float, typer.Option("--max-time", help="Every mission stops after this many seconds.")
     ] = 800.0,
+    centre: Annotated[
+        str,
+        typer.Option(
+            "--centre",
+            help="The other weights: 'thesis' (the Optuna optimum of Sec. 5.7.1, w_p=1, w_l=3, "
+            "w_f=2, w_z=10, w_u=0.4, w_du=0.005, as the thesis varied them) or 'scenario' "
+            "(the file's). --set wins over both.",
+        ),
+    ] = "thesis",
     jobs: Annotated[
         int, typer.Option("--jobs", "-j", min=1, help="Missions run at once (local processes).")
     ] = 2,
@@ -751,18 +760,21 @@ def sensitivity(
     overwrite: OverwriteOption = False,
     quiet: QuietOption = False,
 ) -> None:
-    """Vary one shared NMPC weight of an online_planner scenario, the others as they are:
+    """Vary one shared NMPC weight of an online_planner scenario, the others at the centre:
     plot coverage, mission duration, control effort and path length against it (thesis Figs.
-    5.7.1-5.7.4), the scenario's own value in red, to sensitivity.png and sensitivity.json."""
+    5.7.1-5.7.4), the centre's own value in red, to sensitivity.png and sensitivity.json."""
     from mascot.run.executors import open_executor
     from mascot.run.tuning import load_online_scenario, parse_values, run_sensitivity
-    from mascot.systems.online_planner.tuning import check_weight
+    from mascot.systems.online_planner.tuning import THESIS_OPTIMUM, check_weight
 
     try:
         check_weight(weight)
+        if centre not in ("thesis", "scenario"):
+            raise ConfigError(f"--centre: {centre!r}; allowed: thesis, scenario")
         numbers = parse_values(values)
         path = _scenario_path(scenario)
-        inp = load_online_scenario(path, overrides, "sensitivity")
+        at = THESIS_OPTIMUM if centre == "thesis" else None
+        inp = load_online_scenario(path, overrides, "sensitivity", centre=at)
         target = out_dir or Path("out") / f"sensitivity-{path.stem}-{weight}"
         with open_executor("local", jobs=jobs) as executor:
             with study_progress(f"sensitivity {weight}", len(numbers), quiet=quiet) as update:
@@ -770,7 +782,8 @@ def sensitivity(
                     warnings.simplefilter("always")
                     result = run_sensitivity(inp, weight, numbers, target, max_time_s=max_time,
                                              executor=executor, resume=resume,
-                                             overwrite=overwrite, progress=update)  # fmt: skip
+                                             overwrite=overwrite, progress=update,
+                                             centre=centre)  # fmt: skip
     except ConfigError as err:
         raise _fail(str(err)) from None
     _warn(caught)

@@ -20,6 +20,24 @@ reference point:
 - **done**: when the area's lowest edge (horizontal by assumption) is covered, or the union
   shape has passed wholly below it.
 
+Beyond the thesis, `stay_inside` (the default; docs/thesis-notes.md, ch. 5, measured): as
+printed, nothing stops a turn at the lowest edge, so turns overshoot below the area, lanes are
+flown outside it and the end rule fires with a hole still open just above the edge. With it:
+
+- *the floor*: no step takes the union shape's lowest edge below the area's; a turn that
+  reaches it ends there (on a sloped border's corner it goes on along the floor while the edge
+  ahead is open), and a turn goes on down to it when only one lane is left (the strip below
+  the lane above, less the L_thr overlap, fits one union shape);
+- *the leader inside*: its reference is projected into the area shrunk by `leader_margin`, and
+  a lane also ends where the leader cannot advance;
+- *side vertices*: safedist is measured to the border's farthest point within the union
+  shape's height band, not on its lowest edge's line, so a border narrowing downward below a
+  vertex does not end the lane before the wedge at the vertex is covered;
+- *the end*: when a lane flown along the lowest edge reaches the side (one lane back along the
+  floor if the lane came down within it and left the edge behind it open).
+
+`cleanup` (off by default) then flies the leader to each hole left.
+
 Choices where the thesis is open (docs/thesis-notes.md, ch. 5):
 
 - *Which union shapes are "recent"*: the thesis discards from the overall polygon the recent
@@ -64,6 +82,9 @@ class PlannerSettings:
     rho: float = 6.0
     safedist: float = 0.0  # m, turn when safedist <= this
     turn_end: Literal["overlap", "steps"] = "overlap"
+    stay_inside: bool = True  # beyond the thesis: the floor, the leader's margin, the end rule
+    leader_margin: float = 1.0  # m, how far inside the area the leader's reference is kept
+    cleanup: bool = False  # beyond the thesis: after the sweep, fly to the holes left
 
 
 class ConvexArea:
@@ -90,6 +111,12 @@ class ConvexArea:
         self.y_bottom = float(v[:, 1].min())
         self.y_top = float(v[:, 1].max())
         self._a, self._b = v, np.roll(v, -1, axis=0)  # edges a -> b, counter-clockwise
+
+    def contains(self, x: float, y: float) -> bool:
+        """Whether (x, y) m lies in the area, its boundary included (left of every edge)."""
+        a, b = self._a, self._b
+        cross = (b[:, 0] - a[:, 0]) * (y - a[:, 1]) - (b[:, 1] - a[:, 1]) * (x - a[:, 0])
+        return bool(np.all(cross >= -_EPS * max(1.0, float(np.abs(a).max()))))
 
     def crossing(self, y: float) -> tuple[tuple[float, float], tuple[float, float]]:
         """Where the horizontal line at height y (clipped into the area) meets the boundary:
@@ -154,7 +181,7 @@ class OnlineCoveragePlanner:
 
     `observe` adds the footprints of a sample to the covered raster; `plan` decides the next
     step. The leader calls `plan` only in the tracking state (in recovery it holds its
-    progress, as the ch. 4 leader holds its path progress).
+    progress, as the ch. 4 leader holds its path progress). Row 0 of `centres` is the leader.
     """
 
     def __init__(self, area: ConvexArea, settings: PlannerSettings, grid: CoverageGrid) -> None:
@@ -171,6 +198,9 @@ class OnlineCoveragePlanner:
             < area.y_bottom + grid.cell_m
         )
         self._bottom = bottom
+        self._bottom_idx = np.flatnonzero(bottom)
+        self._bottom_x = grid.cell_centres()[0][np.nonzero(bottom)[1]]
+        self._inner = _inner(area, settings.leader_margin) if settings.stay_inside else None
         self.reset()
 
     def reset(self) -> None:
@@ -180,6 +210,12 @@ class OnlineCoveragePlanner:
         self._turn_left = 0  # steps left in the current turn (0: in a lane)
         self._turn_start = 0  # the overall polygon is what was covered before this step
         self._below = False  # the last union shape lay wholly below the area
+        self._swept = False  # stay_inside: the lowest lane reached the side
+        self._lane_on_floor = False  # stay_inside: the current lane began on the floor
+        self._turn_low = self._turn_height = 0.0  # the union shape's y_low and V at turn start
+        self._target: tuple[int, int] | None = None  # cleanup: the hole flown to (cell index)
+        self._skipped: set[tuple[int, int]] = set()  # cleanup: holes the leader cannot reach
+        self._cleaned = False
 
     @property
     def direction(self) -> int:
@@ -187,11 +223,20 @@ class OnlineCoveragePlanner:
         return 1 - 2 * (self.flip % 2)
 
     @property
-    def done(self) -> bool:
-        """The lowest (horizontal) edge of the area is covered (Sec. 5.5), or the whole union
-        shape has passed below it ("until the swarm reaches the bottom of the area"): a cell of
-        the edge missed in the last lane is not worth a lane below the area for ever."""
+    def swept(self) -> bool:
+        """The sweep is over. As printed (`stay_inside = False`): the lowest (horizontal) edge
+        of the area is covered (Sec. 5.5), or the whole union shape has passed below it ("until
+        the swarm reaches the bottom of the area"). With `stay_inside`: a lane flown along the
+        lowest edge has reached the lateral border, so the strip above the edge is covered from
+        inside and no hole is left just above it."""
+        if self.settings.stay_inside:
+            return self._swept
         return self._below or bool(self.grid.first_step[self._bottom].min() >= 0)
+
+    @property
+    def done(self) -> bool:
+        """The mission is over: swept and, with `cleanup`, every reachable hole flown to."""
+        return self.swept and (not self.settings.cleanup or self._cleaned)
 
     def observe(self, step: int, centres: np.ndarray, half_sides: np.ndarray) -> int:
         """Add the footprints (N, 2) m, (N,) m of sample `step`; newly covered cells."""
@@ -201,6 +246,10 @@ class OnlineCoveragePlanner:
     def plan(self, step: int, centres: np.ndarray, half_sides: np.ndarray) -> PlannerStep:
         """The reference step d (m) for the next sample from the union shape at `step`."""
         s, direction = self.settings, self.direction
+        if s.cleanup and self.swept:
+            return self._cleanup(centres[0])
+        if s.stay_inside and self._swept:  # the stop rule ends the mission at this sample
+            return PlannerStep(np.zeros(2), 0.0, False, True)
         if self._turn_left > 0:
             return self._turn(step, centres, half_sides)
         dx = direction * s.dx_max  # Algorithm 1, line 1
@@ -213,23 +262,89 @@ class OnlineCoveragePlanner:
         elif p >= s.h_thr:
             dy = -s.dy_max * p / 100.0
         safedist, slope = self._safedist(centres, half_sides)
-        if safedist <= s.safedist:  # Fig. 5.5.1: begin the turn (touching counts)
+        # Fig. 5.5.1: begin the turn (touching counts); or the leader's reference cannot advance.
+        if safedist <= s.safedist or self._leader_at_side(centres[0], dx):
+            if s.stay_inside and self._at_floor(centres, half_sides):
+                # The lowest lane is flown (no turn below the area), unless it came down to the
+                # floor within the lane and left the lowest edge behind it open: then one lane
+                # back along the floor.
+                if self._lane_on_floor or not self._bottom_open(centres, half_sides, -direction):
+                    self._swept = True
+                    return self.plan(step, centres, half_sides)
             height = float(np.max(centres[:, 1] + half_sides) - np.min(centres[:, 1] - half_sides))
+            self._turn_low = float(np.min(centres[:, 1] - half_sides))
+            self._turn_height = height
             extra = 0.0 if math.isinf(slope) else s.rho / max(abs(slope), _EPS)
             self._turn_left = max(1, math.ceil(s.gamma * height + extra))  # Eq. (5.6)
             self._turn_start = step
             self.turns += 1
             return self._turn(step, centres, half_sides)
-        return PlannerStep(np.array([dx, dy]), p, False, self.done)
+        d = self._keep_inside(centres, half_sides, np.array([dx, dy]))
+        return PlannerStep(d, p, False, self.done)
 
     def _safedist(self, centres: np.ndarray, half_sides: np.ndarray) -> tuple[float, float]:
         """Distance from the union shape's extreme vertex (in the direction of travel) to the
-        lateral boundary on the line of its lowest edge, m; and that boundary's slope."""
+        lateral boundary, m; and the boundary's slope on the line of the shape's lowest edge.
+
+        As printed the boundary is taken on that line. With `stay_inside` it is the boundary's
+        farthest point within the shape's height band (the band's ends and the area's vertices
+        inside it), so a border that narrows downward below a side vertex does not end the lane
+        before the footprint has reached the vertex (the wedge there would be left uncovered).
+        """
         y_low = float(np.min(centres[:, 1] - half_sides))
         (x_l, s_l), (x_r, s_r) = self.area.crossing(y_low)
+        if self.settings.stay_inside:
+            y_high = float(np.max(centres[:, 1] + half_sides))
+            (x_l2, _), (x_r2, _) = self.area.crossing(y_high)
+            v = self.area.vertices
+            vx = v[(v[:, 1] > y_low) & (v[:, 1] < y_high), 0]
+            x_l = min(x_l, x_l2, *vx)
+            x_r = max(x_r, x_r2, *vx)
         if self.direction > 0:
             return x_r - float(np.max(centres[:, 0] + half_sides)), s_r
         return float(np.min(centres[:, 0] - half_sides)) - x_l, s_l
+
+    def _leader_at_side(self, leader: np.ndarray, dx: float) -> bool:
+        """stay_inside: the leader's next reference would leave the inner area sideways."""
+        if self._inner is None:
+            return False
+        (x_l, _), (x_r, _) = self._inner.crossing(float(leader[1]))
+        return bool(leader[0] + dx > x_r if dx > 0 else leader[0] + dx < x_l)
+
+    def _at_floor(self, centres: np.ndarray, half_sides: np.ndarray) -> bool:
+        """The union shape's lowest edge is on the area's lowest edge (within one step)."""
+        y_low = float(np.min(centres[:, 1] - half_sides))
+        return y_low <= self.area.y_bottom + self.settings.dy_max + _EPS
+
+    def _keep_inside(
+        self, centres: np.ndarray, half_sides: np.ndarray, d: np.ndarray
+    ) -> np.ndarray:
+        """stay_inside: the step d with the leader's reference projected into the area shrunk
+        by `leader_margin` (each component within its step bound) and the floor: the union
+        shape does not descend below the area's lowest edge."""
+        if self._inner is None:
+            return d
+        s = self.settings
+        target = centres[0] + d
+        if not self._inner.contains(*target):
+            ring = self._inner.polygon.exterior
+            q = ring.interpolate(ring.project(shapely.Point(target)))
+            d = np.array([q.x, q.y]) - centres[0]
+        d = np.clip(d, [-s.dx_max, -s.dy_max], [s.dx_max, s.dy_max])
+        # The floor last: projecting the leader off a sloped upper side may point down.
+        y_low = float(np.min(centres[:, 1] - half_sides))
+        d[1] = max(d[1], min(self.area.y_bottom - y_low, 0.0))
+        return d
+
+    def _bottom_open(self, centres: np.ndarray, half_sides: np.ndarray, direction: int) -> bool:
+        """Some cell of the lowest edge beyond the union shape, toward +x (direction +1) or -x,
+        is not covered yet."""
+        open_ = self.grid.first_step.ravel()[self._bottom_idx] < 0
+        if direction > 0:
+            ahead = self._bottom_x > float(np.max(centres[:, 0] + half_sides))
+        else:
+            ahead = self._bottom_x < float(np.min(centres[:, 0] - half_sides))
+        return bool(np.any(open_ & ahead))
 
     def _turn(self, step: int, centres: np.ndarray, half_sides: np.ndarray) -> PlannerStep:
         s, direction = self.settings, self.direction
@@ -251,6 +366,83 @@ class OnlineCoveragePlanner:
             )
             if below < 0.5 * (s.l_thr + s.h_thr):
                 self._turn_left = 0
+        if s.stay_inside:
+            # A lane fitting between the floor and the lane above (overlapping it by L_thr) is
+            # the last one: the turn goes on down to the floor, so the lowest strip is flown
+            # from inside in one lane.
+            last = self._turn_low - self.area.y_bottom <= self._turn_height * (1 - s.l_thr / 100)
+            if last:
+                self._turn_left = max(self._turn_left, 1)
+            if y_low + d[1] < self.area.y_bottom:
+                # On the floor: along it toward the side while the lowest edge ahead is open
+                # and the leader can go on (a sloped border's corner), then the lane.
+                if self._bottom_open(centres, half_sides, direction) and not self._leader_at_side(
+                    centres[0], direction * s.dx_max
+                ):
+                    d[0] = direction * s.dx_max
+                    self._turn_left = max(self._turn_left, 1)
+                else:
+                    self._turn_left = 0
+            if self._turn_left == 0:
+                self._lane_on_floor = y_low + d[1] < self.area.y_bottom
+            d = self._keep_inside(centres, half_sides, d)
         if self._turn_left == 0:
             self.flip += 1  # the next lane's overall polygon is still what the turn began on
         return PlannerStep(d, p_lat, True, self.done)
+
+    def _cleanup(self, leader: np.ndarray) -> PlannerStep:
+        """After the sweep (`cleanup`): toward the nearest cell of the area not covered yet, the
+        point of the inner area nearest to it; a hole the leader has reached without covering
+        it (a corner its footprint cannot reach from inside) is given up. The floor does not
+        apply: a hole is flown to wherever it is."""
+        s, grid = self.settings, self.grid
+        while True:
+            if self._target is None or grid.first_step[self._target] >= 0:
+                self._target = self._nearest_hole(leader)
+                if self._target is None:
+                    self._cleaned = True
+                    return PlannerStep(np.zeros(2), 0.0, False, True)
+            xs, ys = grid.cell_centres()
+            goal = np.array([xs[self._target[1]], ys[self._target[0]]])
+            if self._inner is not None and not self._inner.contains(*goal):
+                ring = self._inner.polygon.exterior
+                q = ring.interpolate(ring.project(shapely.Point(goal)))
+                goal = np.array([q.x, q.y])
+            gap = goal - leader
+            if np.hypot(*gap) > _REACHED_M:
+                return PlannerStep(
+                    np.clip(gap, [-s.dx_max, -s.dy_max], [s.dx_max, s.dy_max]), 0.0, False, False
+                )
+            self._skipped.add(self._target)
+            self._target = None
+
+    def _nearest_hole(self, leader: np.ndarray) -> tuple[int, int] | None:
+        grid = self.grid
+        open_ = grid.inside & (grid.first_step < 0)
+        for cell in self._skipped:
+            open_[cell] = False
+        iy, ix = np.nonzero(open_)
+        if len(iy) == 0:
+            return None
+        xs, ys = grid.cell_centres()
+        k = int(np.argmin((xs[ix] - leader[0]) ** 2 + (ys[iy] - leader[1]) ** 2))
+        return int(iy[k]), int(ix[k])
+
+
+# The leader counts as at a clean-up hole within this distance of it (its NMPC tracks a moving
+# reference with a lag of a few decimetres at 0.1 m per sample).
+_REACHED_M = 0.5
+
+
+def _inner(area: ConvexArea, margin: float) -> ConvexArea:
+    """The area shrunk by `margin` m (mitred, so still convex with a horizontal lowest edge);
+    the area itself if it would vanish."""
+    if margin <= 0:
+        return area
+    shrunk = area.polygon.buffer(-margin, join_style="mitre")
+    if shrunk.is_empty or shrunk.geom_type != "Polygon" or shrunk.area <= 0:
+        return area
+    try:
+        return ConvexArea(shrunk)
+    except ValueError:
+        return area

@@ -21,7 +21,7 @@ import math
 import os
 import tempfile
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
 from dataclasses import dataclass
 from pathlib import Path
@@ -89,9 +89,16 @@ class OnlineInput:
         return sc
 
 
-def load_online_scenario(path: Path, overrides: list[str] | None, command: str) -> OnlineInput:
+def load_online_scenario(
+    path: Path,
+    overrides: list[str] | None,
+    command: str,
+    *,
+    centre: Mapping[str, float] | None = None,
+) -> OnlineInput:
     """Read, override, validate and check a scenario; ConfigError unless it is a ch. 5
-    (online_planner) one."""
+    (online_planner) one. `centre` (shared weight -> value, e.g. `THESIS_OPTIMUM`) sets those
+    weights in every cost that has them before the --set overrides, which win."""
     from mascot.run.registry import runner_for
 
     path = Path(path)
@@ -100,6 +107,9 @@ def load_online_scenario(path: Path, overrides: list[str] | None, command: str) 
     if not isinstance(sc, OnlineCoverageScenario):
         got = getattr(sc, "strategy", None) or sc.kind
         raise ConfigError(f"mascot {command} needs an online_planner scenario (ch. 5), got {got}")
+    if centre:
+        sets = [*weight_overrides(centre, sc.nmpc.weights), *(overrides or [])]
+        return load_online_scenario(path, sets, command)
     runner_for(sc).check(sc)
     return OnlineInput(path, list(overrides or []), data, sc)
 
@@ -578,11 +588,14 @@ def run_sensitivity(
     resume: bool = False,
     overwrite: bool = False,
     progress: Callable[[Tally], None] | None = None,
+    centre: str = "scenario",
 ) -> SensitivityResult:
     """Run the scenario once per value of the shared `weight` (the other weights as in the
     scenario, every mission capped at `max_time_s`) and once as it is, unless its own value is
     among `values`; write sensitivity.json and sensitivity.png (Figs. 5.7.1-5.7.4) and the
-    runs' records (runs/LABEL/, as `mascot sweep`) to `out_dir`."""
+    runs' records (runs/LABEL/, as `mascot sweep`) to `out_dir`. `centre` names where the
+    scenario's weights came from (`"thesis"`: `load_online_scenario(centre=THESIS_OPTIMUM)`)
+    for the figure and sensitivity.json."""
     check_weight(weight)
     values = [float(v) for v in values]
     if not values or any(not math.isfinite(v) or v <= 0 for v in values):
@@ -608,6 +621,7 @@ def run_sensitivity(
         "name": inp.scenario.name,
         "overrides": inp.overrides,
         "weight": weight,
+        "centre": centre,
         "max_time_s": float(max_time_s),
         "values": values,
         "metrics": {k: dotted for k, dotted, _ in PANELS},
@@ -616,7 +630,8 @@ def run_sensitivity(
         "failures": done.failures,
     }
     write_atomic(out_dir / "sensitivity.json", _json(summary))
-    title = f"Sensitivity of {inp.path.stem} to {weight} (others as in the scenario)"
+    others = "at the thesis' Optuna optimum" if centre == "thesis" else "as in the scenario"
+    title = f"Sensitivity of {inp.path.stem} to {weight} (others {others})"
     fig = plot_sensitivity(weight, rows, scenario, max_time_s=max_time_s, title=title)
     _write_png(fig, out_dir / "sensitivity.png")
     write_marker(out_dir, "sensitivity", **info)

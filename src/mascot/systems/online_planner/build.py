@@ -98,6 +98,7 @@ def build_coverage_mission(sc: OnlineCoverageScenario) -> Mission:
     settings = PlannerSettings(
         dx_max=pl.dx_max_m, dy_max=pl.dy_max_m, l_thr=pl.l_thr_pct, h_thr=pl.h_thr_pct,
         gamma=pl.gamma, rho=pl.rho, safedist=pl.safedist_m, turn_end=pl.turn_end,
+        stay_inside=pl.stay_inside, leader_margin=pl.leader_margin_m, cleanup=pl.cleanup,
     )  # fmt: skip
     # The raster holds every footprint near the area (its size checked by `check_raster`).
     grid = CoverageGrid(area.polygon, cell_m=pl.cell_m, margin_m=raster_margin_m(sc))

@@ -143,6 +143,14 @@ class PlannerConfig(_Strict):
         0.0
     )
     turn_end: Literal["overlap", "steps"] = "overlap"
+    # Beyond the thesis (docs/thesis-notes.md, ch. 5): a floor at the lowest edge, the leader
+    # kept leader_margin_m inside, safedist over the union shape's height band, and the end
+    # when the lowest lane reaches the side; false is Algorithm 1 and Sec. 5.5 as printed.
+    stay_inside: bool = True
+    leader_margin_m: Range(
+        0, 50, "m", "how far inside the area the leader's reference is kept; 1 m in the files"
+    ) = 1.0
+    cleanup: bool = False  # after the sweep, the leader flies to each hole left
     # The coverage raster's cell side; the raster's size is checked by `check_raster`.
     cell_m: Range(
         0.01, 5, "m", "0.25 m in the files; a 1 cm cell already resolves a footprint to 1e-3"

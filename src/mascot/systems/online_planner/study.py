@@ -32,7 +32,8 @@ VERSUS = {
     "diagonal profile, N = 6": ("diagonal", "ch5_diagonal_n6"),
     "horizontal profile, N = 6": ("horizontal", "ch5_horizontal_n6"),
 }
-# Sec. 5.7: each weight varied with the others at Table 5.1's values, N = 3, 800 s cap.
+# Sec. 5.7: each weight varied with the others at the thesis' Optuna optimum
+# (`tuning.THESIS_OPTIMUM`), N = 3, 800 s cap.
 SENSITIVITY = {
     "w_du": (0.0001, 0.001, 0.005, 0.02, 0.1),
     "w_u": (0.001, 0.01, 0.1, 0.4, 1.0, 2.0),
@@ -40,6 +41,16 @@ SENSITIVITY = {
     "w_l": (0.5, 1.5, 3.0, 6.0, 9.0),
 }
 CAP_S = 800.0
+# What the thesis says each sensitivity shows (Sec. 5.7.2-5.7.5), printed beside the measured rows.
+THESIS_SAYS = {
+    "w_du": "coverage barely changes; the optimum (0.005) is > 20 s faster than the other values, "
+    "higher values shorter still but with more effort and longer paths",
+    "w_u": "above 0.4 the agents stop or crawl: the 800 s cap, very low coverage, short paths; "
+    "below 0.4 about unchanged, effort and path slightly up",
+    "w_z": "negligible effect on every metric (the vertical speed is limited)",
+    "w_l": "the optimum (3) gives the shortest mission and practically full coverage, with the "
+    "control effort at its peak",
+}
 BASELINE = "planner.kind=boustrophedon"
 KEEP = ("rect_n3_seed0", "rect_n10_seed0", "triangle_seed0", "pentagon_seed0", "diagonal",
         "horizontal", "baseline_rect_n6")  # fmt: skip
@@ -51,7 +62,7 @@ def _baseline(online: str) -> str:
 
 
 def _rect_n3_weights():
-    """The NMPC weights of the shipped rectangle N = 3 scenario (the sensitivity's centre)."""
+    """The NMPC weights of the shipped rectangle N = 3 scenario."""
     from mascot.scenarios.files import EXPERIMENTS_DIR
     from mascot.scenarios.loading import load_as
     from mascot.systems.online_planner.schema import OnlineCoverageScenario
@@ -60,11 +71,12 @@ def _rect_n3_weights():
 
 
 def _sensitivity_sets(weight: str, value: float | None) -> tuple[str, ...]:
-    from mascot.systems.online_planner.tuning import weight_overrides
+    """The rectangle N = 3 with every shared weight at the thesis' optimum but `weight` at
+    `value` (at the optimum too when None: the centre run)."""
+    from mascot.systems.online_planner.tuning import THESIS_OPTIMUM, weight_overrides
 
-    base = _rect_n3_weights()
-    sets = weight_overrides({weight: value}, base) if value is not None else []
-    return (f"simulation.max_time_s={CAP_S}", *sets)
+    at = dict(THESIS_OPTIMUM) | ({weight: value} if value is not None else {})
+    return (f"simulation.max_time_s={CAP_S}", *weight_overrides(at, _rect_n3_weights()))
 
 
 def ch5_runs(*, quick: bool = False) -> list[Run]:
@@ -136,7 +148,7 @@ def ch5_summary(results: dict[str, dict], out_dir: Path) -> dict:
     from mascot.plots.files import save_figures
     from mascot.systems.online_planner.sensitivity import panel_values, plot_sensitivity
     from mascot.systems.online_planner.study_plots import plot_coverage_curves
-    from mascot.systems.online_planner.tuning import shared_values
+    from mascot.systems.online_planner.tuning import THESIS_OPTIMUM
 
     loss = loss_summary(results, ("coverage_pct", "mission_time_s"))
     results = {k: m for k, m in results.items() if not k.startswith("loss")}  # the thesis' runs
@@ -152,15 +164,16 @@ def ch5_summary(results: dict[str, dict], out_dir: Path) -> dict:
                 "baseline": _mission(results[_baseline(online)])}
         for label, (online, _) in VERSUS.items()
     }  # fmt: skip
-    base_weights = _rect_n3_weights()
-    own = shared_values(base_weights)
     sensitivity = {}
     for weight, values in SENSITIVITY.items():
         rows = [{"value": v, **panel_values(results[f"sensitivity_{weight}_{v:g}"])}
                 for v in values if f"sensitivity_{weight}_{v:g}" in results]  # fmt: skip
         sensitivity[weight] = {
             "rows": rows,
-            "scenario": {"values": own[weight], **panel_values(results["sensitivity_base"])},
+            "scenario": {
+                "values": [THESIS_OPTIMUM[weight]],
+                **panel_values(results["sensitivity_base"]),
+            },  # fmt: skip
         }
     figures = {
         "coverage_vs_time.png": lambda: plot_coverage_curves(grid, curves, len(
@@ -168,7 +181,8 @@ def ch5_summary(results: dict[str, dict], out_dir: Path) -> dict:
         **{
             f"sensitivity_{w}.png": (lambda w=w: plot_sensitivity(
                 w, sensitivity[w]["rows"], sensitivity[w]["scenario"], max_time_s=CAP_S,
-                title=f"Sensitivity to {w}, N = 3, rectangle (Sec. 5.7)"))
+                title=f"Sensitivity to {w}, N = 3, rectangle, the others at the thesis' "
+                "optimum (Sec. 5.7)"))
             for w in SENSITIVITY
         },
     }  # fmt: skip
@@ -192,6 +206,8 @@ def ch5_summary(results: dict[str, dict], out_dir: Path) -> dict:
 
 def render_ch5(s: dict) -> dict[str, str]:
     """Markdown blocks from the summary alone."""
+    from mascot.systems.online_planner.tuning import THESIS_OPTIMUM
+
     seeds = s["seeds"]
     sizes = [
         f"Rectangle 100 x 60 m, uniform random bandwidth, mean ± std over {seeds} bandwidth "
@@ -272,9 +288,11 @@ def render_ch5(s: dict) -> dict[str, str]:
             f"{o['mission_time_s']:.0f} / {b['mission_time_s']:.0f} | "
             f"{100 * o['above_supported']:.0f} / {100 * b['above_supported']:.0f} |"
         )
+    optimum = ", ".join(f"{w} = {v:g}" for w, v in THESIS_OPTIMUM.items())
     sens = [
-        f"N = 3 on the rectangle, one weight varied with the others at Table 5.1's values, "
-        f"missions capped at {CAP_S:g} s (Figs. 5.7.1-5.7.4; `sensitivity_<w>.png`):",
+        f"N = 3 on the rectangle, one weight varied with the others at the thesis' Optuna "
+        f"optimum ({optimum}; Sec. 5.7.1), missions capped at {CAP_S:g} s (Figs. 5.7.1-5.7.4; "
+        "`sensitivity_<w>.png`; the optimum's own value in bold):",
         "",
         "| weight | value | coverage (%) | mission time (s) | control effort (m²/s²) | path "
         "length (m) |",
@@ -283,11 +301,14 @@ def render_ch5(s: dict) -> dict[str, str]:
     for w, d in s["sensitivity"].items():
         for r in d["rows"]:
             cap = "" if r["mission_complete"] else " (cap)"
+            value = f"**{r['value']:g}**" if r["value"] == THESIS_OPTIMUM[w] else f"{r['value']:g}"
             sens.append(
-                f"| {w} | {r['value']:g} | {r['coverage_pct']:.1f} | "
+                f"| {w} | {value} | {r['coverage_pct']:.1f} | "
                 f"{r['mission_time_s']:.0f}{cap} | {r['control_effort']:.0f} | "
                 f"{r['path_length_m']:.0f} |"
             )
+    sens += ["", "What the thesis says each figure shows (Sec. 5.7.2-5.7.5):", ""]
+    sens += [f"- {w}: {THESIS_SAYS[w]}." for w in s["sensitivity"]]
     summary = [
         f"`mascot reproduce ch5` ({s['runs']} runs, {seeds} seeds per point): coverage "
         f"{min(every):.1f}-{max(every):.1f} % on the rectangle (N = {', '.join(s['sizes'])}), "

@@ -29,6 +29,7 @@ __all__ = [
     "OBJECTIVE",
     "SEARCH_SPACE",
     "SHARED_WEIGHTS",
+    "THESIS_OPTIMUM",
     "TRIAL_METRICS",
     "check_weight",
     "objective_terms",
@@ -39,6 +40,12 @@ __all__ = [
 ]
 
 SHARED_WEIGHTS = ("w_p", "w_l", "w_f", "w_z", "w_u", "w_du")
+# The weights Optuna found in Sec. 5.7.1, around which the thesis varies each one in Sec. 5.7
+# (Figs. 5.7.1-5.7.4): the sensitivity's default centre (`mascot sensitivity --centre thesis`,
+# `mascot reproduce ch5`).
+THESIS_OPTIMUM: dict[str, float] = {
+    "w_p": 1.0, "w_l": 3.0, "w_f": 2.0, "w_z": 10.0, "w_u": 0.4, "w_du": 0.005,
+}  # fmt: skip
 # Log-uniform ranges (low, high) searched by `mascot tune`: three decades and more around
 # Table 5.1 and the thesis' result (w_p = 1, w_l = 3, w_f = 2, w_z = 10, w_u = 0.4,
 # w_du = 0.005), the input weights two decades lower than the state weights.
