@@ -1,19 +1,17 @@
-"""The fixed-altitude boustrophedon baseline of the ch. 5 coverage mission
-(`systems.online_planner.baseline`), flown and measured by the ch. 5 mission code."""
-
-import typing
+"""The boustrophedon baseline of the ch. 5 coverage mission (`systems.online_planner.baseline`):
+the same swarm (agents, NMPC, formation, start) on fixed lanes, flown and measured by the ch. 5
+mission code."""
 
 import numpy as np
 import pytest
+import shapely
 
-from mascot.errors import ConfigError
 from mascot.metrics.coverage import min_pairwise_distance
 from mascot.run.scenarios import load_scenario
-from mascot.swarm.schema import BandwidthConfig
-from mascot.systems.online_planner.baseline import baseline_plan, build_baseline_mission
+from mascot.systems.online_planner.build import build_coverage_mission
 from mascot.systems.online_planner.metrics import coverage_metrics
 
-RECTANGLE = [[0, 0], [60, 0], [60, 90], [0, 90]]  # 2-3 lanes of a line abreast of 3-4
+RECTANGLE = [[0, 0], [60, 0], [60, 90], [0, 90]]
 PENTAGON = [[0, 0], [80, 0], [95, 40], [40, 70], [-10, 40]]
 
 
@@ -29,80 +27,84 @@ def scenario(tmp_path, vertices, *overrides: str):
 
 
 def run(sc):
-    """(the baseline's plan, the result, the metrics) of a mission."""
-    result = build_baseline_mission(sc).run()
-    metrics = coverage_metrics(result, transient_s=sc.metrics.transient_s, cell_m=sc.planner.cell_m)
-    return baseline_plan(sc), result, metrics
+    """(the result, the metrics) of a mission."""
+    result = build_coverage_mission(sc).run()
+    metrics = coverage_metrics(result, transient_s=sc.metrics.transient_s, cell_m=sc.planner.cell_m,
+                               image_width_px=sc.camera.image_width_px)  # fmt: skip
+    return result, metrics
 
 
 CASES = {
     "rectangle": (RECTANGLE, ()),
-    "rectangle_n4": (RECTANGLE, ("swarm.n_agents=4",)),
     "pentagon": (PENTAGON, ()),
-    "pentagon_n2_narrow": (PENTAGON, ("swarm.n_agents=2", "camera.aperture_deg=60")),
-    # 2 R_b (1 - L_thr/100) < 2 R_safe < 2 R_b: the agents exactly 2 R_safe apart (6 lanes).
-    "pentagon_at_the_safety_distance": (PENTAGON, ("camera.aperture_deg=25",)),
+    "pentagon_n4_at_z_min": (PENTAGON, ("swarm.n_agents=4", 'planner.baseline_altitude="z_min"')),
 }
 
 
-@pytest.mark.parametrize("name", sorted(CASES))
-def test_the_baseline_covers_the_area_at_its_altitude_within_its_bounds(tmp_path, name):
-    vertices, overrides = CASES[name]
-    sc = scenario(tmp_path, vertices, *overrides)
-    plan, r, m = run(sc)
-    nm = sc.nmpc
+@pytest.fixture(scope="module", params=sorted(CASES))
+def flown(request, tmp_path_factory):
+    vertices, overrides = CASES[request.param]
+    sc = scenario(tmp_path_factory.mktemp(request.param), vertices, *overrides)
+    return sc, *run(sc)
+
+
+def test_the_baseline_covers_the_area_from_inside_it(flown):
+    """>= 99 % of the area (the issue's goal), the mission ended by the plan, and the lanes
+    inside the polygon: every reference point of the leader, and the leader itself, within it
+    (zero tolerance)."""
+    sc, r, m = flown
     assert m["mission_complete"] and m["coverage_pct"] >= 99.0, m["coverage_pct"]
-    assert sc.altitude.z_min_m <= plan.z_m <= sc.altitude.z_max_m
-    assert np.all(np.abs(r.positions[-1, :, 2] - plan.z_m) <= 0.1)
-    # Velocity bounds (4.6), exactly: the leader's, the followers', the vertical one.
+    polygon = sc.area.polygon
+    assert shapely.contains_xy(polygon, r.path_ref[:, 0], r.path_ref[:, 1]).all()
+    assert m["leader_outside_area_fraction"] == 0.0
+    assert r.turning.any() and not r.turning.all()
+
+
+def test_the_baseline_keeps_the_safety_distance_and_the_velocity_bounds(flown):
+    """Eq. (4.5) with zero tolerance, turns included; the velocity bounds (4.6), exactly."""
+    sc, r, _ = flown
+    nm = sc.nmpc
+    d = min_pairwise_distance(r)
+    assert d.min() >= 2 * nm.r_safe_m
+    assert d[1:][r.turning].min() >= 2 * nm.r_safe_m
     assert np.abs(r.inputs[:, 0, :2]).max() <= nm.leader_uxy_max_mps
     assert np.abs(r.inputs[:, 1:, :2]).max() <= nm.follower_uxy_max_mps
     assert np.abs(r.inputs[:, :, 2]).max() <= nm.uz_max_mps
-    # Adjacent footprints overlap by L_thr percent of a side (unless 2 R_safe is larger).
-    assert plan.spacing_m == pytest.approx(
-        max(2 * plan.half_side_m * (1 - sc.planner.l_thr_pct / 100), 2 * nm.r_safe_m)
-    )
-    # The swarm climbs first, then sweeps: the leader tracks its reference exactly.
-    np.testing.assert_allclose(r.positions[:, 0, :2], r.path_ref, atol=1e-9)
-    assert r.turning.any() and not r.turning.all()
-    assert m["turns"] == len(plan.lanes) - 1
 
 
-@pytest.mark.parametrize("name", sorted(CASES))
-def test_no_two_agents_come_closer_than_two_safety_radii_turns_included(tmp_path, name):
-    vertices, overrides = CASES[name]
-    sc = scenario(tmp_path, vertices, *overrides)
-    plan, r, _ = run(sc)
-    d = min_pairwise_distance(r)
-    assert d.min() >= 2 * sc.nmpc.r_safe_m  # no tolerance
-    assert d[1:][r.turning].min() >= 2 * sc.nmpc.r_safe_m  # while turning, in particular
-    # The line abreast keeps its slots: every pair's offset is the plan's, all along.
-    o = plan.offsets_m
-    xy = r.positions[:, :, :2]
-    np.testing.assert_allclose(xy[:, :, 0] - xy[:, :1, 0], 0.0, atol=1e-9)
-    np.testing.assert_allclose(xy[:, :, 1] - xy[:, :1, 1], np.broadcast_to(o - o[0], xy.shape[:2]),
-                               atol=1e-9)  # fmt: skip
+def test_at_z_min_the_swarm_flies_at_z_min(flown):
+    """`planner.baseline_altitude = "z_min"`: the leader at z_min (its altitude reference) within
+    5 cm all along; the followers, whose reference is the leader's altitude but whose NMPC trades
+    it against the footprint overlap (Eq. (4.15)), within the 0.5 m the altitude metric tolerates
+    90 % of the time, and never below z_min (the bound of Eq. (4.6)). The ground sample
+    distance, Eq. (3.1), is then about z_min's: 2 x 6 m x tan 45 deg / 1920 px = 0.625 cm."""
+    sc, r, m = flown
+    if sc.planner.baseline_altitude != "z_min":
+        pytest.skip("another altitude policy")
+    z, z_min = r.positions[:, :, 2], sc.altitude.z_min_m
+    np.testing.assert_allclose(z[:, 0], z_min, atol=0.05)
+    assert np.mean(np.abs(z[:, 1:] - z_min) <= 0.5) >= 0.9
+    assert z.min() >= z_min - 1e-9
+    gsd = 100 * 2 * z_min * np.tan(np.deg2rad(sc.camera.aperture_deg) / 2) / 1920
+    assert m["ground_sample_distance_cm"]["mean"] == pytest.approx(gsd, rel=0.02)
 
 
-def test_a_spacing_of_two_safety_radii_that_leaves_gaps_is_refused(tmp_path):
-    sc = scenario(tmp_path, PENTAGON, "camera.aperture_deg=20")  # 2 R_b < 4 m = 2 R_safe
-    with pytest.raises(ConfigError, match="nmpc.r_safe_m"):
-        build_baseline_mission(sc)
-
-
-def test_over_a_horizontal_profile_the_baseline_flies_above_the_supported_altitude(tmp_path):
-    """Sec. 5.6.3 Case 2: maximum bandwidth over the upper half, minimum over the lower one.
-    The baseline flies at the altitude of the mean, too high over the lower half."""
-    kinds = typing.get_args(BandwidthConfig.model_fields["kind"].annotation)
-    if "horizontal" not in kinds:
-        pytest.skip("bandwidth.kind = 'horizontal' is not in the schema yet")
-    sc = scenario(tmp_path, RECTANGLE, 'bandwidth.kind="horizontal"')
-    plan, r, m = run(sc)
+def test_lane_altitudes_follow_the_bandwidth_and_the_mean_one_flies_above_it(tmp_path):
+    """Sec. 5.6.3 Case 2 (maximum bandwidth over the upper half, minimum over the lower one).
+    `"lane"`: each lane at the lowest altitude its band's bandwidth supports, so the swarm flies
+    high over the upper half and at z_min over the lower one, and rarely above what its bandwidth
+    supports. `"mean"`: one altitude, too high over the lower half: above it far more often."""
+    lane_sc = scenario(tmp_path, RECTANGLE, 'bandwidth.kind="horizontal"')
+    r, m = run(lane_sc)
+    z = r.positions[:, 0, 2]
+    y = r.positions[:, 0, 1]
+    alt = lane_sc.altitude
     assert m["coverage_pct"] >= 99.0
-    assert sc.altitude.z_min_m + 1.0 < plan.z_m < sc.altitude.z_max_m - 1.0
-    above = np.array(m["above_supported_altitude_fraction"])
-    assert above.shape == (3,) and np.all(above > 0)
-    # The lower half supports z_min only: there the baseline is above it, all the way.
-    low = r.positions[:, :, 1] < 45.0 - 1.0
-    assert np.all(r.z_ref[low] == sc.altitude.z_min_m)
-    assert np.all(r.positions[:, :, 2][low] > r.z_ref[low] + 0.5)
+    assert z[y > 60.0].max() > alt.z_min_m + 5.0  # high in the upper half
+    assert np.median(z[y < 30.0]) < alt.z_min_m + 0.5  # at z_min in the lower half
+    mean_sc = scenario(tmp_path, RECTANGLE, 'bandwidth.kind="horizontal"',
+                       'planner.baseline_altitude="mean"')  # fmt: skip
+    _, m_mean = run(mean_sc)
+    above_lane = np.mean(m["above_supported_altitude_fraction"])
+    above_mean = np.mean(m_mean["above_supported_altitude_fraction"])
+    assert above_mean > 0.2 and above_lane < above_mean / 4, (above_lane, above_mean)

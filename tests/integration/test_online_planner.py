@@ -24,7 +24,12 @@ def flown():
     sc = _scenario()
     mission = build_coverage_mission(sc)
     result = mission.run()
-    return sc, mission, result, coverage_metrics(result, transient_s=60, cell_m=0.25)
+    return (
+        sc,
+        mission,
+        result,
+        coverage_metrics(result, transient_s=60, cell_m=0.25, image_width_px=1920),
+    )
 
 
 def test_the_swarm_covers_the_area_and_the_mission_ends(flown):
@@ -94,7 +99,7 @@ def test_a_polygon_area_is_covered(tmp_path):
     """Any convex polygon with a horizontal lowest edge (Sec. 5.5), here a trapezoid."""
     sc = _scenario(["area.vertices=[[0,0],[60,0],[50,35],[10,35]]"])
     result = build_coverage_mission(sc).run()
-    m = coverage_metrics(result, transient_s=60, cell_m=0.25)
+    m = coverage_metrics(result, transient_s=60, cell_m=0.25, image_width_px=1920)
     assert result.mission_complete and m["coverage_pct"] >= 97.0
     assert m["min_distance_m"] >= 2 * sc.nmpc.r_safe_m
 

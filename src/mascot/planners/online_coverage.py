@@ -134,6 +134,15 @@ class ConvexArea:
         i, j = int(np.argmin(x)), int(np.argmax(x))
         return (float(x[i]), float(slope[i])), (float(x[j]), float(slope[j]))
 
+    def extent(self, y_low: float, y_high: float) -> tuple[float, float]:
+        """(x_min, x_max) m of the area within the height band [y_low, y_high] (clipped into
+        the area): reached at the band's ends or at a vertex inside it (the area is convex)."""
+        (x_l, _), (x_r, _) = self.crossing(y_low)
+        (x_l2, _), (x_r2, _) = self.crossing(y_high)
+        v = self.vertices
+        vx = v[(v[:, 1] > y_low) & (v[:, 1] < y_high), 0]
+        return min(x_l, x_l2, *vx), max(x_r, x_r2, *vx)
+
     def beyond(self, side: Literal["above", "left", "right"], bounds) -> shapely.Polygon:
         """The region outside the area beyond its upper, left or right boundary, within
         `bounds` (xmin, ymin, xmax, ymax) m of a raster: what "the border" is in Sec. 5.3."""
@@ -294,12 +303,7 @@ class OnlineCoveragePlanner:
         y_low = float(np.min(centres[:, 1] - half_sides))
         (x_l, s_l), (x_r, s_r) = self.area.crossing(y_low)
         if self.settings.stay_inside:
-            y_high = float(np.max(centres[:, 1] + half_sides))
-            (x_l2, _), (x_r2, _) = self.area.crossing(y_high)
-            v = self.area.vertices
-            vx = v[(v[:, 1] > y_low) & (v[:, 1] < y_high), 0]
-            x_l = min(x_l, x_l2, *vx)
-            x_r = max(x_r, x_r2, *vx)
+            x_l, x_r = self.area.extent(y_low, float(np.max(centres[:, 1] + half_sides)))
         if self.direction > 0:
             return x_r - float(np.max(centres[:, 0] + half_sides)), s_r
         return float(np.min(centres[:, 0] - half_sides)) - x_l, s_l

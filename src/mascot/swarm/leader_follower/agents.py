@@ -34,6 +34,10 @@ by stamp; duplicates change nothing):
   as (6.14) (never heard: the agent's estimated position, held over the horizon);
 - a risk report (leader) not heard this step: that follower's last one (never: no risk);
 - the swarm state (followers) not heard this step: the last one (never: tracking).
+
+Each agent's altitude reference z-bar comes from an `AltitudeReference`: in the thesis
+(`BandwidthAltitude`) H(b) of the bandwidth it measures, Eq. (4.19); the ch. 5 baseline gives
+the leader its lane's altitude and the followers the leader's (`FollowLeaderAltitude`).
 """
 
 from __future__ import annotations
@@ -52,11 +56,43 @@ from mascot.runtime.records import PlanMsg, RiskMsg, StateMsg, SwarmStateMsg
 from mascot.swarm.altitude import AltitudeMap
 from mascot.swarm.sensing import Measurement
 
-__all__ = ["CoverageAgent", "FollowerAgent", "LeaderAgent", "LeaderReference"]
+__all__ = [
+    "AltitudeReference",
+    "BandwidthAltitude",
+    "CoverageAgent",
+    "FollowLeaderAltitude",
+    "FollowerAgent",
+    "LeaderAgent",
+    "LeaderReference",
+]
 
 _WAIT = StepOutput(None, [], {})
 _BROADCAST = frozenset({StateMsg, PlanMsg})
 _NOTHING: frozenset = frozenset()
+
+
+class AltitudeReference(Protocol):
+    """An agent's altitude reference z-bar, m, from its measurement and the leader's newest
+    known position (3,) m (the leader's own measured one, for the leader)."""
+
+    def __call__(self, measurement: Measurement, leader: np.ndarray) -> float: ...
+
+
+class BandwidthAltitude:
+    """z-bar = H(b) of the measured bandwidth, Eq. (4.19): the thesis' altitude reference."""
+
+    def __init__(self, altitude: AltitudeMap) -> None:
+        self.altitude = altitude
+
+    def __call__(self, measurement: Measurement, leader: np.ndarray) -> float:
+        return self.altitude(measurement.bandwidth)
+
+
+class FollowLeaderAltitude:
+    """z-bar = the leader's newest broadcast altitude: the swarm flies at the leader's."""
+
+    def __call__(self, measurement: Measurement, leader: np.ndarray) -> float:
+        return float(leader[2])
 
 
 class CoverageAgent:
@@ -73,7 +109,7 @@ class CoverageAgent:
         controller: CoverageNmpc,
         weights: dict[str, np.ndarray],
         *,
-        altitude: AltitudeMap,
+        altitude: AltitudeReference,
         safety: SafetyFilter | None,
         start: np.ndarray,
     ) -> None:
@@ -272,7 +308,7 @@ class LeaderAgent(CoverageAgent):
         state = "recovery" if self.recovery else "tracking"
         swarm, _, _ = self._estimate(k)
         ref = self.reference.horizon(k, swarm, self.recovery)
-        z_ref = self.altitude(measurement.bandwidth)
+        z_ref = self.altitude(measurement, measurement.position)
         ctrl = self.controller
         p = ctrl.parameters(z_ref, self.weights[state], path_ref=ref)
         out = self._decide(k, measurement, p, z_ref, {})
@@ -347,7 +383,7 @@ class FollowerAgent(CoverageAgent):
         if ctx.round == 2:
             return _WAIT
         state = "recovery" if self.recovery else "tracking"
-        z_ref = self.altitude(measurement.bandwidth)
+        z_ref = self.altitude(measurement, self._pos[0])
         p = self.controller.parameters(
             z_ref,
             self.weights[state],

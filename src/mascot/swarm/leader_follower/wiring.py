@@ -20,6 +20,8 @@ from mascot.controllers.safety_filter import SafetyFilter
 from mascot.models.dynamics import SingleIntegrator
 from mascot.runtime.executor import ExecutorTrace, StopRule
 from mascot.swarm.leader_follower.agents import (
+    AltitudeReference,
+    BandwidthAltitude,
     CoverageAgent,
     FollowerAgent,
     LeaderAgent,
@@ -34,11 +36,16 @@ __all__ = ["leader_follower_agents", "leader_follower_mission", "lossy_channel_n
 
 
 def leader_follower_agents(
-    sc, model: SingleIntegrator, reference: LeaderReference, start: np.ndarray
+    sc,
+    model: SingleIntegrator,
+    reference: LeaderReference,
+    start: np.ndarray,
+    altitudes: tuple[AltitudeReference, AltitudeReference] | None = None,
 ) -> tuple[list[CoverageAgent], np.ndarray]:
     """The agents of a leader-follower swarm (ch. 4, and ch. 5 with another `reference`) and
     the actuation graph's edges (E, 2), from the scenario's nmpc, swarm, camera, altitude,
     bandwidth, recovery and safety sections; `start` (N, 3) m is where each takes off.
+    `altitudes` (the leader's, the followers') default to H(b), Eq. (4.19).
     `nmpc.du_max_mps` None means no (4.7) rows (Sec. 5.2); the safety filter then brakes
     within one sample."""
     n = sc.swarm.n_agents
@@ -85,7 +92,8 @@ def leader_follower_agents(
         if sc.safety.filter
         else None
     )
-    shared = dict(altitude=altitude_map(sc), safety=safety, start=start)
+    lead_z, follow_z = altitudes or (BandwidthAltitude(altitude_map(sc)),) * 2
+    shared = dict(safety=safety, start=start)
 
     def role(name: str) -> dict[str, np.ndarray]:
         return {state: weights[f"{name}_{state}"] for state in ("tracking", "recovery")}
@@ -101,6 +109,7 @@ def leader_follower_agents(
             stall_steps=None
             if sc.recovery.stall_s is None
             else max(1, round(sc.recovery.stall_s / sc.simulation.ts_s)),
+            altitude=lead_z,
             **shared,
         )
     ] + [
@@ -111,6 +120,7 @@ def leader_follower_agents(
             role("follower"),
             neighbours=np.flatnonzero(adjacency[i]),
             tan_half=tan_half,
+            altitude=follow_z,
             **shared,
         )
         for i in range(1, n)
@@ -126,13 +136,14 @@ def leader_follower_mission(
     stop: StopRule,
     result: type[LeaderFollowerResult],
     fields: Callable[[ExecutorTrace], dict[str, np.ndarray]],
+    altitudes: tuple[AltitudeReference, AltitudeReference] | None = None,
 ) -> Mission:
-    """The mission of a leader-follower scenario: its agents (`leader_follower_agents`) on the
-    plant of `plant.kind` from `start` (N, 3) m, until `stop` or `simulation.max_time_s`.
-    The trace becomes `result` with the system's `fields(trace)` (`path_ref`, `path_xy` and
-    what else its result class has)."""
+    """The mission of a leader-follower scenario: its agents (`leader_follower_agents`, with
+    `altitudes`) on the plant of `plant.kind` from `start` (N, 3) m, until `stop` or
+    `simulation.max_time_s`. The trace becomes `result` with the system's `fields(trace)`
+    (`path_ref`, `path_xy` and what else its result class has)."""
     model = SingleIntegrator(sc.simulation.ts_s)  # the plant's and every NMPC's model
-    agents, edges = leader_follower_agents(sc, model, reference, start)
+    agents, edges = leader_follower_agents(sc, model, reference, start, altitudes)
     field = build_field(sc)
 
     def build(trace: ExecutorTrace) -> LeaderFollowerResult:

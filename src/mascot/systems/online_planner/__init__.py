@@ -21,7 +21,12 @@ def _build(sc: OnlineCoverageScenario):
 def _metrics(sc: OnlineCoverageScenario, result) -> dict:
     from mascot.systems.online_planner.metrics import coverage_metrics
 
-    return coverage_metrics(result, transient_s=sc.metrics.transient_s, cell_m=sc.planner.cell_m)
+    return coverage_metrics(
+        result,
+        transient_s=sc.metrics.transient_s,
+        cell_m=sc.planner.cell_m,
+        image_width_px=sc.camera.image_width_px,
+    )
 
 
 def _plot(sc: OnlineCoverageScenario, result, folder: Path) -> None:

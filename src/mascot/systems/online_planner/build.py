@@ -1,7 +1,7 @@
 """Wiring of a ch. 5 mission from its scenario: the leader-follower swarm
 (`swarm.leader_follower`), the leader's reference given by the online planner instead of a
-path; it ends when the planner reports the area's lowest edge covered (Sec. 5.5). Geometric
-misfits raise `ConfigError` naming the key."""
+path (or, `planner.kind = "boustrophedon"`, by the baseline's lanes); it ends when the
+reference reports done. Geometric misfits raise `ConfigError` naming the key."""
 
 from __future__ import annotations
 
@@ -12,10 +12,11 @@ from mascot.controllers.mpc import require_backend
 from mascot.errors import ConfigError
 from mascot.metrics.coverage_grid import CoverageGrid
 from mascot.planners.online_coverage import ConvexArea, OnlineCoveragePlanner, PlannerSettings
+from mascot.swarm.leader_follower.agents import FollowLeaderAltitude
 from mascot.swarm.leader_follower.wiring import leader_follower_mission
 from mascot.swarm.mission import Mission
-from mascot.swarm.world import check_start_separation
-from mascot.systems.online_planner.baseline import baseline_plan, build_baseline_mission
+from mascot.swarm.world import altitude_map, build_field, check_start_separation
+from mascot.systems.online_planner.baseline import LaneReference, band_bandwidth, mean_bandwidth
 from mascot.systems.online_planner.reference import PlannerReference
 from mascot.systems.online_planner.result import CoverageResult, planner_fields
 from mascot.systems.online_planner.schema import OnlineCoverageScenario, raster_margin_m
@@ -68,14 +69,10 @@ def initial_positions(sc: OnlineCoverageScenario) -> np.ndarray:
     return np.column_stack([xy, np.full(n, z0)])
 
 
-def check_scenario(sc: OnlineCoverageScenario) -> np.ndarray | None:
-    """Every check beyond the schema; the online planner's start positions (None for the
-    boustrophedon baseline, whose formation starts at its lanes' beginning)."""
+def check_scenario(sc: OnlineCoverageScenario) -> np.ndarray:
+    """Every check beyond the schema; the start positions (the baseline's too)."""
     planner_area(sc)
     require_backend(sc.nmpc.backend)
-    if sc.planner.kind == "boustrophedon":
-        baseline_plan(sc)
-        return None
     z_min_half = sc.altitude.z_min_m * _tan_half(sc)
     if sc.area.polygon.area < (2 * z_min_half) ** 2:
         raise ConfigError(
@@ -92,9 +89,32 @@ def check_scenario(sc: OnlineCoverageScenario) -> np.ndarray | None:
 def build_coverage_mission(sc: OnlineCoverageScenario) -> Mission:
     """Wire a ch. 5 mission from its scenario (`check_scenario`'s checks made first)."""
     pos0 = check_scenario(sc)
-    if pos0 is None:  # the boustrophedon baseline
-        return build_baseline_mission(sc)
     area, pl, tan_half = planner_area(sc), sc.planner, _tan_half(sc)
+
+    def stop(k: int, states: np.ndarray, info: list[dict]) -> bool:
+        return bool(info[0]["done"])
+
+    def fields(trace):
+        return planner_fields(trace, pos0[0, :2])
+
+    if pl.kind == "boustrophedon":
+        field, polygon = build_field(sc), sc.area.polygon
+        lanes = LaneReference(
+            area,
+            rows=band_bandwidth(field, polygon, pl.cell_m),
+            altitude=altitude_map(sc),
+            policy=pl.baseline_altitude,
+            b_mean_kbps=mean_bandwidth(field, polygon, pl.cell_m),
+            tan_half=tan_half,
+            step=(pl.dx_max_m, pl.dy_max_m),
+            l_thr_pct=pl.l_thr_pct,
+            n_p=sc.nmpc.np,
+            leader_margin_m=pl.leader_margin_m,
+        )
+        return leader_follower_mission(
+            sc, reference=lanes, start=pos0, stop=stop, result=CoverageResult, fields=fields,
+            altitudes=(lanes, FollowLeaderAltitude()),
+        )  # fmt: skip
     settings = PlannerSettings(
         dx_max=pl.dx_max_m, dy_max=pl.dy_max_m, l_thr=pl.l_thr_pct, h_thr=pl.h_thr_pct,
         gamma=pl.gamma, rho=pl.rho, safedist=pl.safedist_m, turn_end=pl.turn_end,
@@ -105,11 +125,6 @@ def build_coverage_mission(sc: OnlineCoverageScenario) -> Mission:
     reference = PlannerReference(
         OnlineCoveragePlanner(area, settings, grid), tan_half=tan_half, n_p=sc.nmpc.np
     )
-
-    def stop(k: int, states: np.ndarray, info: list[dict]) -> bool:
-        return bool(info[0]["done"])
-
     return leader_follower_mission(
-        sc, reference=reference, start=pos0, stop=stop, result=CoverageResult,
-        fields=lambda trace: planner_fields(trace, pos0[0, :2]),
-    )  # fmt: skip
+        sc, reference=reference, start=pos0, stop=stop, result=CoverageResult, fields=fields
+    )

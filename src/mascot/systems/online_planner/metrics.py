@@ -15,7 +15,13 @@ from mascot.metrics.coverage_grid import CoverageGrid
 from mascot.swarm.leader_follower.metrics import leader_follower_metrics
 from mascot.systems.online_planner.result import CoverageResult
 
-__all__ = ["ABOVE_TOLERANCE_M", "coverage_grid", "coverage_metrics", "outside_area"]
+__all__ = [
+    "ABOVE_TOLERANCE_M",
+    "coverage_grid",
+    "coverage_metrics",
+    "ground_sample_distance_cm",
+    "outside_area",
+]
 
 # An agent "flies above the altitude its bandwidth supports" when z > z_ref(b) + this: half a
 # metre is a 5-8 % larger footprint (and bit rate per pixel) at the ch. 5 altitudes of 6-15 m.
@@ -75,10 +81,20 @@ def outside_area(result: CoverageResult) -> dict[str, float]:
     }
 
 
+def ground_sample_distance_cm(result: CoverageResult, image_width_px: int) -> dict[str, float]:
+    """The ground sample distance, cm per pixel, Eq. (3.1): sensor width x altitude / (focal
+    length x image width) = 2 z tan(phi / 2) / W, the footprint's side over the frame's pixels
+    (a proxy for the detail the video can show, before compression). Its mean and maximum over
+    every agent and sample."""
+    gsd = 100.0 * 2.0 * result.half_sides / image_width_px
+    return {"mean": float(gsd.mean()), "max": float(gsd.max())}
+
+
 def coverage_metrics(
-    result: CoverageResult, *, transient_s: float, cell_m: float
+    result: CoverageResult, *, transient_s: float, cell_m: float, image_width_px: int
 ) -> dict[str, object]:
-    """Metrics of a ch. 5 mission (docs/scenarios.md gives each key's meaning)."""
+    """Metrics of a ch. 5 mission (docs/scenarios.md gives each key's meaning); the camera's
+    frame is `image_width_px` wide."""
     grid = coverage_grid(result, cell_m=cell_m)
     n_holes, hole_area = grid.holes()
     series = grid.coverage_series(len(result.time))
@@ -102,5 +118,6 @@ def coverage_metrics(
         "swath_width_m": _swath(result),
         "above_supported_altitude_fraction": above.mean(axis=0).tolist(),
         "altitude_toward_reference_fraction": float(toward[far].mean()) if far.any() else None,
+        "ground_sample_distance_cm": ground_sample_distance_cm(result, image_width_px),
         **outside_area(result),
     }

@@ -122,7 +122,7 @@ Step = Range(0, 2, "m per sample", "Sec. 5.6 uses 0.1 m; 2 m is 20 m/s at 10 Hz"
 
 class PlannerConfig(_Strict):
     """The leader's online planner, Sec. 5.3 (Algorithm 1) and 5.5 (values of Sec. 5.6);
-    `kind = "boustrophedon"` flies the fixed-altitude lawnmower baseline instead."""
+    `kind = "boustrophedon"` flies the lawnmower baseline instead (same swarm)."""
 
     kind: Literal["online", "boustrophedon"] = "online"
     dx_max_m: Step = 0.1  # maximum reference step along x per sample
@@ -151,6 +151,9 @@ class PlannerConfig(_Strict):
         0, 50, "m", "how far inside the area the leader's reference is kept; 1 m in the files"
     ) = 1.0
     cleanup: bool = False  # after the sweep, the leader flies to each hole left
+    # The boustrophedon baseline's altitude: the lowest the bandwidth supports along each
+    # lane, that of the mean bandwidth, or z_min (systems/online_planner/baseline.py).
+    baseline_altitude: Literal["lane", "mean", "z_min"] = "lane"
     # The coverage raster's cell side; the raster's size is checked by `check_raster`.
     cell_m: Range(
         0.01, 5, "m", "0.25 m in the files; a 1 cm cell already resolves a footprint to 1e-3"
@@ -184,6 +187,19 @@ class Altitude5(AltitudeConfig):
     z_max_m: _same(AltitudeConfig, "z_max_m") = 15.0
 
 
+class Camera5(CameraConfig):
+    """The ch. 5 camera: its frame's width in pixels too, for the ground sample distance
+    (Eq. (3.1)) the coverage metrics report."""
+
+    image_width_px: Range(
+        1,
+        100_000,
+        "px",
+        "1920 (a 1080p frame) in the files; 100k px is beyond any camera",
+        integer=True,
+    ) = 1920
+
+
 class Swarm5(SwarmConfig):
     n_agents: _same(SwarmConfig, "n_agents") = 3
 
@@ -210,7 +226,7 @@ class OnlineCoverageScenario(ScenarioBase):
     area: Area5 = Area5()
     bandwidth: BandwidthConfig = BandwidthConfig()
     altitude: Altitude5 = Altitude5()
-    camera: CameraConfig = CameraConfig()
+    camera: Camera5 = Camera5()
     swarm: Swarm5 = Swarm5()
     planner: PlannerConfig = PlannerConfig()
     nmpc: OnlineNmpcConfig = OnlineNmpcConfig()
