@@ -294,3 +294,19 @@ def test_cleanup_flies_to_every_hole_left():
     assert not p.done
     fly(p, [50.0, 40.0], np.zeros((0, 2)), 2.0)
     assert p.grid.coverage_fraction == 1.0
+
+
+def test_on_an_upper_border_sloping_down_to_a_side_vertex_the_leader_slides_down_it():
+    """A pentagon's upper-right edge runs from its top (40, 70) down to its right vertex
+    (95, 40). A leader on that edge (1 m inside) cannot advance along x at its height, but the
+    area widens below it: turning there left a 180 m^2 wedge below the vertex uncovered
+    (96.6 % coverage, N = 6). It slides down along the edge instead, and turns only when
+    safedist says so."""
+    pentagon = shapely.Polygon([(0, 0), (80, 0), (95, 40), (40, 70), (-10, 40)])
+    edge_x = 95 - 55 * (63 - 40) / 30  # the edge at y = 63
+    x = edge_x - 1.0 / math.sin(math.atan(30 / 55)) - 0.05  # just inside the 1 m margin
+    centres = np.array([[x, 63.0], [x - 6, 57.0]])
+    step = planner(pentagon, stay_inside=True).plan(0, centres, HALF)
+    assert not step.turning
+    assert step.d[0] > 0 and step.d[1] < 0  # down and on
+    assert ConvexArea(pentagon.buffer(-1.0, join_style="mitre")).contains(*(centres[0] + step.d))

@@ -272,7 +272,7 @@ class OnlineCoveragePlanner:
             dy = -s.dy_max * p / 100.0
         safedist, slope = self._safedist(centres, half_sides)
         # Fig. 5.5.1: begin the turn (touching counts); or the leader's reference cannot advance.
-        if safedist <= s.safedist or self._leader_at_side(centres[0], dx):
+        if safedist <= s.safedist or self._leader_at_side(centres, half_sides, dx):
             if s.stay_inside and self._at_floor(centres, half_sides):
                 # The lowest lane is flown (no turn below the area), unless it came down to the
                 # floor within the lane and left the lowest edge behind it open: then one lane
@@ -308,12 +308,21 @@ class OnlineCoveragePlanner:
             return x_r - float(np.max(centres[:, 0] + half_sides)), s_r
         return float(np.min(centres[:, 0] - half_sides)) - x_l, s_l
 
-    def _leader_at_side(self, leader: np.ndarray, dx: float) -> bool:
-        """stay_inside: the leader's next reference would leave the inner area sideways."""
+    def _leader_at_side(self, centres: np.ndarray, half_sides: np.ndarray, dx: float) -> bool:
+        """stay_inside: the leader's next reference would leave the inner area sideways, at a
+        border that does not widen below the leader or with the union shape on the floor (on
+        an upper border sloping down ahead, such as a pentagon's above its side vertex,
+        `_keep_inside` slides the reference down along it: turning there would leave the
+        wedge below the side vertex uncovered)."""
         if self._inner is None:
             return False
-        (x_l, _), (x_r, _) = self._inner.crossing(float(leader[1]))
-        return bool(leader[0] + dx > x_r if dx > 0 else leader[0] + dx < x_l)
+        leader = centres[0]
+        (x_l, s_l), (x_r, s_r) = self._inner.crossing(float(leader[1]))
+        if dx > 0:
+            blocked, widens = leader[0] + dx > x_r, -math.inf < s_r < 0
+        else:
+            blocked, widens = leader[0] + dx < x_l, 0 < s_l < math.inf
+        return bool(blocked and (not widens or self._at_floor(centres, half_sides)))
 
     def _at_floor(self, centres: np.ndarray, half_sides: np.ndarray) -> bool:
         """The union shape's lowest edge is on the area's lowest edge (within one step)."""
@@ -381,7 +390,7 @@ class OnlineCoveragePlanner:
                 # On the floor: along it toward the side while the lowest edge ahead is open
                 # and the leader can go on (a sloped border's corner), then the lane.
                 if self._bottom_open(centres, half_sides, direction) and not self._leader_at_side(
-                    centres[0], direction * s.dx_max
+                    centres, half_sides, direction * s.dx_max
                 ):
                     d[0] = direction * s.dx_max
                     self._turn_left = max(self._turn_left, 1)
