@@ -30,6 +30,7 @@ def run(sc):
     """(the result, the metrics) of a mission."""
     result = build_coverage_mission(sc).run()
     metrics = coverage_metrics(result, transient_s=sc.metrics.transient_s, cell_m=sc.planner.cell_m,
+                               risk_overlap=sc.recovery.enter_overlap,
                                image_width_px=sc.camera.image_width_px)  # fmt: skip
     return result, metrics
 

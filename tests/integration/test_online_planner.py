@@ -28,7 +28,9 @@ def flown():
         sc,
         mission,
         result,
-        coverage_metrics(result, transient_s=60, cell_m=0.25, image_width_px=1920),
+        coverage_metrics(
+            result, transient_s=60, risk_overlap=0.25, cell_m=0.25, image_width_px=1920
+        ),
     )
 
 
@@ -99,7 +101,9 @@ def test_a_polygon_area_is_covered(tmp_path):
     """Any convex polygon with a horizontal lowest edge (Sec. 5.5), here a trapezoid."""
     sc = _scenario(["area.vertices=[[0,0],[60,0],[50,35],[10,35]]"])
     result = build_coverage_mission(sc).run()
-    m = coverage_metrics(result, transient_s=60, cell_m=0.25, image_width_px=1920)
+    m = coverage_metrics(
+        result, transient_s=60, risk_overlap=0.25, cell_m=0.25, image_width_px=1920
+    )
     assert result.mission_complete and m["coverage_pct"] >= 97.0
     assert m["min_distance_m"] >= 2 * sc.nmpc.r_safe_m
 

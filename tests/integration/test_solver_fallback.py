@@ -48,7 +48,7 @@ def test_a_ch4_swarm_whose_solves_all_fail_brakes_keeps_its_distance_and_warns_o
         result = mission.run()
     fallbacks = [w for w in caught if issubclass(w.category, SolverFallbackWarning)]
     assert len(fallbacks) == 1 and "solver_failures" in str(fallbacks[0].message)
-    m = leader_follower_metrics(result, transient_s=0.0)
+    m = leader_follower_metrics(result, transient_s=0.0, risk_overlap=0.35)
     steps, n = result.solver_failed.shape
     assert m["solver_failures"] == (steps - 50) * n
     # The shifted plan (N_c = 2 inputs), then braking at the rate bound (4.7) to hover (to the

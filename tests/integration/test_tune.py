@@ -15,8 +15,16 @@ from mascot.errors import ConfigError
 from mascot.run import pipeline
 from mascot.run.scenarios import load_scenario
 from mascot.run.tuning import _plan_sensitivity, load_online_scenario, run_tune
+from mascot.scenarios.files import EXPERIMENTS_DIR
+from mascot.systems.online_planner import SYSTEM
 from mascot.systems.online_planner.sensitivity import plot_sensitivity
-from mascot.systems.online_planner.tuning import OBJECTIVE, SEARCH_SPACE, weight_overrides
+from mascot.systems.online_planner.tuning import (
+    OBJECTIVE,
+    SEARCH_SPACE,
+    THESIS_OPTIMUM,
+    objective_terms,
+    weight_overrides,
+)
 
 TINY = """name = "tiny"
 kind = "swarm"
@@ -64,7 +72,7 @@ def check_objective(row: dict[str, str], max_time_s: float) -> None:
     """Eq. (5.7) and its three terms as docs/tuning.md defines them, from the row's metrics."""
     jc, jd, js = (float(row[k]) for k in ("J_coverage", "J_detachment", "J_simlength"))
     assert jc == pytest.approx(1 - float(row["coverage_pct"]) / 100, abs=1e-12)
-    assert jd == float(row["detachment_events"])
+    assert jd == float(row["detachment_risk_events"])
     assert js == pytest.approx(float(row["mission_time_s"]) / max_time_s, rel=1e-12)
     assert float(row["J"]) == pytest.approx(0.05 * jc + 0.9 * jd + 0.05 * js, rel=1e-12)
 
@@ -236,7 +244,6 @@ def test_the_sensitivity_centre_is_the_thesis_optimum_and_set_wins(tiny):
     Optuna value (Sec. 5.7.1) but the varied one, which gets each value; a --set still wins;
     and `mascot reproduce ch5` centres its sensitivity runs there too."""
     from mascot.systems.online_planner.study import SENSITIVITY, ch5_runs
-    from mascot.systems.online_planner.tuning import THESIS_OPTIMUM
 
     inp = load_online_scenario(tiny, ["nmpc.weights.leader_tracking.w_p=7.0"], "sensitivity",
                                centre=THESIS_OPTIMUM)  # fmt: skip
@@ -293,3 +300,23 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(mascot, tiny, tmp_path,
         assert word in lines[0]
     assert proc.stdout == "" and "Traceback" not in proc.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_the_objective_sees_a_loose_swarm():
+    """A loose swarm (w_l = 0.006, w_f = 0.014, the best trial of a short `mascot tune` before
+    issue 19; the other weights at the thesis' optimum) never lets a pair's footprints part,
+    the recovery state stops the leader first: counting parted pairs scored it J_detachment = 0.
+    Counting the potential detachments (overlap below `recovery.enter_overlap`) sees it, and
+    the thesis' optimum stays cohesive."""
+    base = load_scenario(EXPERIMENTS_DIR / "ch5_rect_n3.toml")
+    terms = {}
+    for name, extra in (("loose", {"w_l": 0.006, "w_f": 0.014}), ("optimum", {})):
+        values = {**THESIS_OPTIMUM, **extra}
+        sets = [*weight_overrides(values, base.nmpc.weights), "simulation.max_time_s=300"]
+        sc = load_scenario(EXPERIMENTS_DIR / "ch5_rect_n3.toml", sets)
+        _, metrics = SYSTEM.runner.simulate(sc)
+        terms[name] = (metrics, objective_terms(metrics, max_time_s=300))
+    loose, optimum = terms["loose"], terms["optimum"]
+    assert loose[0]["detachment_events"] == 0  # what the objective counted before
+    assert loose[1]["J_detachment"] >= 10 and loose[0]["recovery_entries"] >= 10
+    assert optimum[1]["J_detachment"] == 0

@@ -25,8 +25,12 @@ def efficiency(result: LeaderFollowerResult) -> float:
     return float(1.0 - result.recovery.sum() * result.ts_s / t_tot) if t_tot > 0 else 1.0
 
 
-def leader_follower_metrics(result: LeaderFollowerResult, *, transient_s: float) -> dict:
-    """Metrics of a leader-follower mission (see docs/scenarios.md for each key's meaning)."""
+def leader_follower_metrics(
+    result: LeaderFollowerResult, *, transient_s: float, risk_overlap: float
+) -> dict:
+    """Metrics of a leader-follower mission (see docs/scenarios.md for each key's meaning);
+    `risk_overlap` is the overlap below which a pair is at risk of detachment (Sec. 4.3, the
+    scenario's `recovery.enter_overlap`)."""
     covered = covered_region(result)
     area = result.area_polygon
     err = result.positions[:, :, 2] - result.z_ref
@@ -34,6 +38,7 @@ def leader_follower_metrics(result: LeaderFollowerResult, *, transient_s: float)
     tan_half = np.tan(np.deg2rad(result.aperture_deg) / 2)
     ratios = detachment_ratios(result.positions, result.actuation_edges, tan_half)
     detached = (ratios >= 1.0).any(axis=1) if ratios.size else np.zeros(len(result.time), bool)
+    at_risk = ratios >= 1.0 - risk_overlap  # (T+1, E): overlap = 1 - rho, Eq. (4.15)
     leader_err = np.linalg.norm(result.positions[:, 0, :2] - result.path_ref, axis=1)
     speeds = np.abs(result.inputs)
     cp = circularity(result.positions, aperture_deg=result.aperture_deg)
@@ -54,6 +59,12 @@ def leader_follower_metrics(result: LeaderFollowerResult, *, transient_s: float)
         "time_in_recovery_s": float(result.recovery.sum() * result.ts_s),
         "recovery_entries": rising_edges(result.recovery),
         "detachment_events": rising_edges(detached),
+        # Sec. 5.7's "potential detachment events": a pair's overlap falling below the risk
+        # threshold, pair by pair (every detachment is one; the recovery state usually stops
+        # the pair before its footprints part).
+        "detachment_risk_events": sum(rising_edges(at_risk[:, e]) for e in range(ratios.shape[1]))
+        if ratios.size
+        else 0,
         "circularity_mean": float(cp.mean()),
         "circularity_min": float(cp.min()),
         "coverage_gap_time_s": float(np.sum(disconnected | holes) * result.ts_s),

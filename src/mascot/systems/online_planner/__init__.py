@@ -24,6 +24,7 @@ def _metrics(sc: OnlineCoverageScenario, result) -> dict:
     return coverage_metrics(
         result,
         transient_s=sc.metrics.transient_s,
+        risk_overlap=sc.recovery.enter_overlap,
         cell_m=sc.planner.cell_m,
         image_width_px=sc.camera.image_width_px,
     )

@@ -91,10 +91,16 @@ def ground_sample_distance_cm(result: CoverageResult, image_width_px: int) -> di
 
 
 def coverage_metrics(
-    result: CoverageResult, *, transient_s: float, cell_m: float, image_width_px: int
+    result: CoverageResult,
+    *,
+    transient_s: float,
+    risk_overlap: float,
+    cell_m: float,
+    image_width_px: int,
 ) -> dict[str, object]:
-    """Metrics of a ch. 5 mission (docs/scenarios.md gives each key's meaning); the camera's
-    frame is `image_width_px` wide."""
+    """Metrics of a ch. 5 mission (docs/scenarios.md gives each key's meaning): those of
+    `leader_follower_metrics` (`transient_s`, `risk_overlap`), coverage on a raster of `cell_m`,
+    the ground sample distance of a frame `image_width_px` wide."""
     grid = coverage_grid(result, cell_m=cell_m)
     n_holes, hole_area = grid.holes()
     series = grid.coverage_series(len(result.time))
@@ -105,7 +111,7 @@ def coverage_metrics(
     far = np.abs(gap) > ABOVE_TOLERANCE_M
     toward = np.sign(result.inputs[:, :, 2]) == np.sign(gap)
     return {
-        **leader_follower_metrics(result, transient_s=transient_s),
+        **leader_follower_metrics(result, transient_s=transient_s, risk_overlap=risk_overlap),
         "coverage_pct": 100.0 * grid.coverage_fraction,
         "coverage_series": {
             "time_s": result.time[::every].tolist(),

@@ -36,6 +36,7 @@ def panel_values(metrics: Mapping[str, Any]) -> dict[str, Any]:
         out[key] = node
     out["mission_complete"] = metrics["mission_complete"]
     out["detachment_events"] = metrics["detachment_events"]
+    out["detachment_risk_events"] = metrics["detachment_risk_events"]
     return out
 
 

@@ -7,9 +7,15 @@ tracking and recovery states". The thesis does not define the three terms of Eq.
 choices made here (docs/tuning.md):
 
     J_coverage   = 1 - coverage_pct / 100          (0 when the whole area is covered)
-    J_detachment = detachment_events                (a count: one event outweighs the rest)
+    J_detachment = detachment_risk_events           (a count: one event outweighs the rest)
     J_simlength  = mission_time_s / simulation.max_time_s   (1 when the time ran out)
     J            = 0.05 J_coverage + 0.9 J_detachment + 0.05 J_simlength
+
+J_detachment counts the thesis' "potential detachment events": an actuation pair's footprint
+overlap falling below `recovery.enter_overlap` (every detachment is one). Counting only the
+footprints that part (`detachment_events`) let a loose swarm through: a trial with w_l = 0.006,
+w_f = 0.014 never parted a pair (the recovery state stopped the leader 79 times, 195 s in
+all) and scored J_detachment = 0 (`tests/integration/test_tune.py`).
 """
 
 from __future__ import annotations
@@ -65,6 +71,7 @@ TRIAL_METRICS = (
     "mission_time_s",
     "mission_complete",
     "detachment_events",
+    "detachment_risk_events",
     "recovery_entries",
     "time_in_recovery_s",
     "control_effort",
@@ -152,10 +159,10 @@ def objective_terms(metrics: Mapping[str, Any], *, max_time_s: float) -> dict[st
     ValueError if a metric the objective needs is missing or not finite."""
     try:
         coverage = float(metrics["coverage_pct"])
-        detachments = float(metrics["detachment_events"])
+        detachments = float(metrics["detachment_risk_events"])
         duration = float(metrics["mission_time_s"])
     except (KeyError, TypeError, ValueError) as err:
-        raise ValueError(f"the objective needs coverage_pct, detachment_events and "
+        raise ValueError(f"the objective needs coverage_pct, detachment_risk_events and "
                          f"mission_time_s in the metrics ({err!r})") from None  # fmt: skip
     terms = {
         "J_coverage": 1.0 - coverage / 100.0,

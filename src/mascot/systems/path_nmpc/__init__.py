@@ -20,7 +20,9 @@ def _build(sc: SwarmPathScenario):
 def _metrics(sc: SwarmPathScenario, result) -> dict:
     from mascot.swarm.leader_follower.metrics import leader_follower_metrics
 
-    return leader_follower_metrics(result, transient_s=sc.metrics.transient_s)
+    return leader_follower_metrics(
+        result, transient_s=sc.metrics.transient_s, risk_overlap=sc.recovery.enter_overlap
+    )
 
 
 def _plot(sc: SwarmPathScenario, result, folder: Path) -> None:
