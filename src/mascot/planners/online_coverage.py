@@ -29,7 +29,8 @@ flown outside it and the end rule fires with a hole still open just above the ed
   ahead is open), and a turn goes on down to it when only one lane is left (the strip below
   the lane above, less the L_thr overlap, fits one union shape);
 - *the leader inside*: its reference is projected into the area shrunk by `leader_margin`, and
-  a lane also ends where the leader cannot advance;
+  a lane also ends where the leader cannot advance (except on an upper border sloping down
+  ahead, along which it slides down: the wedge below a pentagon's side vertex);
 - *side vertices*: safedist is measured to the border's farthest point within the union
   shape's height band, not on its lowest edge's line, so a border narrowing downward below a
   vertex does not end the lane before the wedge at the vertex is covered;
@@ -47,10 +48,12 @@ Choices where the thesis is open (docs/thesis-notes.md, ch. 5):
 - *Turn length*: Eq. (5.6) counts ceil(gamma V) steps of d_y = -dy_max, but the reference is
   re-anchored at the leader every sample and the leader is capped at 0.7 m/s (0.07 m per
   sample), so a turn moves the swarm down about 1.05 V at the thesis' gamma = 15, not
-  gamma V dy_max = 1.5 V (docs/thesis-notes.md, ch. 5, measured). `turn_end = "overlap"` (the
-  default) ends a turn earlier, as soon as the union shape's projected overlap with what was
-  covered before the turn falls below the middle of [L_thr, H_thr]; `"steps"` is Eq. (5.6) as
-  printed.
+  gamma V dy_max = 1.5 V (docs/thesis-notes.md, ch. 5, measured): the printed turn leaves
+  almost no strip. `turn_end = "steps"` (the default) is Eq. (5.6) as printed: over four convex
+  shapes, N = 3 and 6 and 5 seeds it finished sooner than `"overlap"` in 6 of 8 cases at the
+  same coverage (`ch5_turn_rule_sweep`). `"overlap"` ends a turn earlier, as soon as the union
+  shape's projected overlap with what was covered before the turn falls below the middle of
+  [L_thr, H_thr].
 """
 
 from __future__ import annotations
@@ -81,7 +84,7 @@ class PlannerSettings:
     gamma: float = 15.0
     rho: float = 6.0
     safedist: float = 0.0  # m, turn when safedist <= this
-    turn_end: Literal["overlap", "steps"] = "overlap"
+    turn_end: Literal["overlap", "steps"] = "steps"
     stay_inside: bool = True  # beyond the thesis: the floor, the leader's margin, the end rule
     leader_margin: float = 1.0  # m, how far inside the area the leader's reference is kept
     cleanup: bool = False  # beyond the thesis: after the sweep, fly to the holes left

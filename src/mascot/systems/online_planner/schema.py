@@ -142,7 +142,7 @@ class PlannerConfig(_Strict):
     safedist_m: Range(-100, 100, "m", "Sec. 5.6 uses 0; a distance to the border within 100 m") = (
         0.0
     )
-    turn_end: Literal["overlap", "steps"] = "overlap"
+    turn_end: Literal["overlap", "steps"] = "steps"
     # Beyond the thesis (docs/thesis-notes.md, ch. 5): a floor at the lowest edge, the leader
     # kept leader_margin_m inside, safedist over the union shape's height band, and the end
     # when the lowest lane reaches the side; false is Algorithm 1 and Sec. 5.5 as printed.

@@ -1,5 +1,6 @@
 """`mascot reproduce ch5`: the online coverage planner's claims (Sec. 5.4, 5.6, 5.7) over
-bandwidth seeds, the fixed-altitude boustrophedon baseline beside it, and the sensitivity of
+bandwidth seeds, the boustrophedon baseline (same swarm, three altitude policies) beside it,
+and the sensitivity of
 the mission to four weights (Figs. 5.4.4, 5.6.1-5.6.5, 5.7.1-5.7.4)."""
 
 from __future__ import annotations
@@ -24,7 +25,8 @@ SIZES = (3, 4, 6, 8, 10)
 SHAPES = {"triangle": "ch5_triangle_n6", "pentagon": "ch5_pentagon_n8"}
 PROFILES = {"diagonal": "ch5_diagonal_n6", "horizontal": "ch5_horizontal_n6"}
 # The baseline beside the online planner on the same scenario: label -> (the online run,
-# its scenario); the baseline's run is "baseline_<online run without its seed>".
+# its scenario); the baseline's runs are "baseline_<policy>_<online run without its seed>",
+# one per altitude policy of `POLICIES` (`planner.baseline_altitude`; "lane" alone with --quick).
 VERSUS = {
     "rectangle, N = 6": ("rect_n6_seed0", "ch5_rect_n6"),
     "triangle, N = 6": ("triangle_seed0", "ch5_triangle_n6"),
@@ -51,14 +53,18 @@ THESIS_SAYS = {
     "w_l": "the optimum (3) gives the shortest mission and practically full coverage, with the "
     "control effort at its peak",
 }
-BASELINE = "planner.kind=boustrophedon"
+POLICIES = ("lane", "mean", "z_min")
 KEEP = ("rect_n3_seed0", "rect_n10_seed0", "triangle_seed0", "pentagon_seed0", "diagonal",
-        "horizontal", "baseline_rect_n6")  # fmt: skip
+        "horizontal", "baseline_lane_rect_n6", "baseline_lane_horizontal")  # fmt: skip
 MIN_COVERAGE_PCT = 97.0  # the issue's claim of full coverage with rare small holes
 
 
-def _baseline(online: str) -> str:
-    return f"baseline_{online.rsplit('_seed', 1)[0]}"
+def _baseline(online: str, policy: str) -> str:
+    return f"baseline_{policy}_{online.rsplit('_seed', 1)[0]}"
+
+
+def _baseline_sets(policy: str) -> tuple[str, ...]:
+    return ("planner.kind=boustrophedon", f'planner.baseline_altitude="{policy}"')
 
 
 def _rect_n3_weights():
@@ -81,7 +87,8 @@ def _sensitivity_sets(weight: str, value: float | None) -> tuple[str, ...]:
 
 def ch5_runs(*, quick: bool = False) -> list[Run]:
     """Rectangle missions for every N, the triangle and the pentagon over seeds 0..4 (seed 0
-    with --quick, and N in {3, 6}); the two step profiles; the baseline on five of them; the
+    with --quick, and N in {3, 6}); the two step profiles; the baseline on five of them (its
+    lane altitude only with --quick); the
     sensitivity sweeps (two values of each weight with --quick); beyond the thesis, the
     rectangle N = 6 at every channel loss of `LOSSES`."""
     seeds = range(1 if quick else 5)
@@ -98,8 +105,9 @@ def ch5_runs(*, quick: bool = False) -> list[Run]:
     ]  # fmt: skip
     runs += [Run(name, stem, keep_folder=True) for name, stem in PROFILES.items()]
     runs += [
-        Run(_baseline(online), stem, (BASELINE,), keep_folder=_baseline(online) in keep)
-        for online, stem in VERSUS.values()
+        Run(_baseline(online, policy), stem, _baseline_sets(policy),
+            keep_folder=_baseline(online, policy) in keep)
+        for online, stem in VERSUS.values() for policy in POLICIES[: 1 if quick else None]
     ]  # fmt: skip
     runs.append(Run("sensitivity_base", "ch5_rect_n3", _sensitivity_sets("w_u", None)))
     for weight, values in SENSITIVITY.items():
@@ -122,6 +130,7 @@ def _mission(m: dict) -> dict:
         "path_length_m": m["path_length_m"]["total"],
         "control_effort": m["control_effort"],
         "above_supported": float(np.mean(m["above_supported_altitude_fraction"])),
+        "gsd_cm": m["ground_sample_distance_cm"]["mean"],
         "toward_reference": m["altitude_toward_reference_fraction"],
         "swath_width_m": m["swath_width_m"],
     }
@@ -160,8 +169,10 @@ def ch5_summary(results: dict[str, dict], out_dir: Path) -> dict:
     shapes = {name: _seeds(results, name) for name in SHAPES}
     profiles = {name: _mission(results[name]) for name in PROFILES}
     versus = {
-        label: {"online": _mission(results[online]),
-                "baseline": _mission(results[_baseline(online)])}
+        label: {"online": _mission(results[online])} | {
+            f"baseline_{policy}": _mission(results[_baseline(online, policy)])
+            for policy in POLICIES if _baseline(online, policy) in results
+        }
         for label, (online, _) in VERSUS.items()
     }  # fmt: skip
     sensitivity = {}
@@ -273,21 +284,38 @@ def render_ch5(s: dict) -> dict[str, str]:
             f"{r['coverage_pct']:.1f} | {r['mission_time_s']:.0f} |"
         )
     versus = [
-        "The online planner against the fixed-altitude boustrophedon baseline (`planner.kind ="
-        ' "boustrophedon"`: line abreast at the altitude of the mean bandwidth, lanes spaced '
-        "by the formation's footprint), same scenario, seed 0:",
+        "The online planner against the boustrophedon baseline (`planner.kind = "
+        '"boustrophedon"`: the same swarm, agents, NMPC and start on lanes clipped to the area, '
+        "spaced from the union shape; `planner.baseline_altitude` per lane the lowest the "
+        "bandwidth supports, `lane`, or fixed at the mean bandwidth's, `mean`, or at z_min), same "
+        "scenario, seed 0. Above: the share of agent-samples more than 0.5 m above the altitude "
+        "the local bandwidth supports; GSD: the mean ground sample distance, Eq. (3.1), of a "
+        "1920-pixel frame:",
         "",
-        "| scenario | coverage (%), online / baseline | mission time (s), online / baseline | "
-        "time above the supported altitude (%), online / baseline |",
-        "| --- | --- | --- | --- |",
+        "| scenario | planner | coverage (%) | mission time (s) | path length, all (m) | "
+        "above (%) | GSD (cm/px) |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
     ]
+    wins: dict[str, dict[str, int]] = {}
     for label, v in s["versus"].items():
-        o, b = v["online"], v["baseline"]
-        versus.append(
-            f"| {label} | {o['coverage_pct']:.1f} / {b['coverage_pct']:.1f} | "
-            f"{o['mission_time_s']:.0f} / {b['mission_time_s']:.0f} | "
-            f"{100 * o['above_supported']:.0f} / {100 * b['above_supported']:.0f} |"
-        )
+        for name, r in v.items():
+            versus.append(
+                f"| {label} | {name.replace('_', ' ', 1)} | {r['coverage_pct']:.1f} | "
+                f"{r['mission_time_s']:.0f} | {r['path_length_m']:.0f} | "
+                f"{100 * r['above_supported']:.1f} | {r['gsd_cm']:.2f} |"
+            )
+        for key in ("mission_time_s", "above_supported", "gsd_cm"):
+            best = min(v, key=lambda name, key=key: v[name][key])
+            wins.setdefault(key, {}).setdefault(best, 0)
+            wins[key][best] += 1
+    what = {"mission_time_s": "shortest mission", "above_supported": "least time above the "
+            "supported altitude", "gsd_cm": "finest mean GSD"}  # fmt: skip
+    versus += [""] + [
+        f"- {what[key]}: "
+        + ", ".join(f"{name.replace('_', ' ', 1)} in {k} of {len(s['versus'])}"
+                    for name, k in sorted(w.items(), key=lambda item: -item[1]))
+        for key, w in wins.items()
+    ]  # fmt: skip
     optimum = ", ".join(f"{w} = {v:g}" for w, v in THESIS_OPTIMUM.items())
     sens = [
         f"N = 3 on the rectangle, one weight varied with the others at the thesis' Optuna "
@@ -352,6 +380,8 @@ CH5 = Reproduction(
         "pentagon_seed0/altitude.png": "ch5_pentagon_n8_altitude.png",
         "diagonal/coverage_map.png": "ch5_diagonal_n6_coverage.png",
         "horizontal/coverage_map.png": "ch5_horizontal_n6_coverage.png",
-        "baseline_rect_n6/coverage_map.png": "ch5_baseline_rect_n6_coverage.png",
+        "baseline_lane_rect_n6/coverage_map.png": "ch5_baseline_rect_n6_coverage.png",
+        "baseline_lane_horizontal/coverage_map.png": "ch5_baseline_horizontal_coverage.png",
+        "baseline_lane_horizontal/altitude.png": "ch5_baseline_horizontal_altitude.png",
     },
 )
