@@ -2,6 +2,10 @@
 the same swarm (agents, NMPC, formation, start) on fixed lanes, flown and measured by the ch. 5
 mission code."""
 
+import functools
+import tempfile
+from pathlib import Path
+
 import numpy as np
 import pytest
 import shapely
@@ -42,18 +46,20 @@ CASES = {
 }
 
 
-@pytest.fixture(scope="module", params=sorted(CASES))
-def flown(request, tmp_path_factory):
-    vertices, overrides = CASES[request.param]
-    sc = scenario(tmp_path_factory.mktemp(request.param), vertices, *overrides)
+@functools.cache
+def flown(name: str):
+    """(scenario, result, metrics) of case `name`, flown once per session."""
+    vertices, overrides = CASES[name]
+    sc = scenario(Path(tempfile.mkdtemp()), vertices, *overrides)
     return sc, *run(sc)
 
 
-def test_the_baseline_covers_the_area_from_inside_it(flown):
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_the_baseline_covers_the_area_from_inside_it(name):
     """>= 99 % of the area (the issue's goal), the mission ended by the plan, and the lanes
     inside the polygon: every reference point of the leader, and the leader itself, within it
     (zero tolerance)."""
-    sc, r, m = flown
+    sc, r, m = flown(name)
     assert m["mission_complete"] and m["coverage_pct"] >= 99.0, m["coverage_pct"]
     polygon = sc.area.polygon
     assert shapely.contains_xy(polygon, r.path_ref[:, 0], r.path_ref[:, 1]).all()
@@ -61,9 +67,10 @@ def test_the_baseline_covers_the_area_from_inside_it(flown):
     assert r.turning.any() and not r.turning.all()
 
 
-def test_the_baseline_keeps_the_safety_distance_and_the_velocity_bounds(flown):
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_the_baseline_keeps_the_safety_distance_and_the_velocity_bounds(name):
     """Eq. (4.5) with zero tolerance, turns included; the velocity bounds (4.6), exactly."""
-    sc, r, _ = flown
+    sc, r, _ = flown(name)
     nm = sc.nmpc
     d = min_pairwise_distance(r)
     assert d.min() >= 2 * nm.r_safe_m
@@ -73,15 +80,13 @@ def test_the_baseline_keeps_the_safety_distance_and_the_velocity_bounds(flown):
     assert np.abs(r.inputs[:, :, 2]).max() <= nm.uz_max_mps
 
 
-def test_at_z_min_the_swarm_flies_at_z_min(flown):
+def test_at_z_min_the_swarm_flies_at_z_min():
     """`planner.baseline_altitude = "z_min"`: the leader at z_min (its altitude reference) within
     5 cm all along; the followers, whose reference is the leader's altitude but whose NMPC trades
     it against the footprint overlap (Eq. (4.15)), within the 0.5 m the altitude metric tolerates
     90 % of the time, and never below z_min (the bound of Eq. (4.6)). The ground sample
     distance, Eq. (3.1), is then about z_min's: 2 x 6 m x tan 45 deg / 1920 px = 0.625 cm."""
-    sc, r, m = flown
-    if sc.planner.baseline_altitude != "z_min":
-        pytest.skip("another altitude policy")
+    sc, r, m = flown("pentagon_n4_at_z_min")
     z, z_min = r.positions[:, :, 2], sc.altitude.z_min_m
     np.testing.assert_allclose(z[:, 0], z_min, atol=0.05)
     assert np.mean(np.abs(z[:, 1:] - z_min) <= 0.5) >= 0.9

@@ -67,13 +67,16 @@ def test_every_input_keeps_its_bound(study):
         assert u["leader_xy"] <= 0.7 and u["followers_xy"] <= 1.0 and u["z"] <= 0.1
 
 
-def test_the_baseline_flies_above_what_the_bandwidth_supports_more_often(study):
-    """The fixed-altitude boustrophedon covers as much, but its agents spend more time above
-    the altitude their local bandwidth supports than the online planner's."""
+def test_the_lane_altitude_baseline_covers_and_keeps_below_the_supported_altitude(study):
+    """The baseline (the same swarm on fixed lanes, each at the lowest altitude the bandwidth
+    supports along it) covers >= 99 % of every area, and its agents fly above that altitude
+    less often than the online planner's, whose altitude references are local but whose NMPC
+    trades them against the formation: the online planner's advantage is not video quality."""
     summary, _ = study
     for v in summary["versus"].values():
-        assert v["baseline"]["coverage_pct"] >= 97.0
-        assert v["baseline"]["above_supported"] > v["online"]["above_supported"]
+        lane = v["baseline_lane"]
+        assert lane["coverage_pct"] >= 99.0
+        assert lane["above_supported"] < v["online"]["above_supported"]
 
 
 def test_no_two_agents_come_closer_than_the_safety_distance(study):
