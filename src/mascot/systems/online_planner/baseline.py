@@ -15,8 +15,9 @@ offsets r (R_i + R_1), Eq. (4.15), grow with z):
 
 - lane 0's union shape has its top on the area's top; lane i + 1's top is `planner.l_thr_pct`
   percent of the union shape's height V above the highest bottom flown in lane i (the overlap
-  of Algorithm 1's L_thr, measured on what was flown, not planned); the lane whose union shape
-  would reach the lowest edge is the last, its bottom on that edge (none below the area);
+  of Algorithm 1's L_thr, measured on what was flown, not planned); the lane whose union shape,
+  at the altitude the band above the lowest edge supports, reaches from that edge to the line
+  is the last, its bottom on that edge (none below the area);
 - a lane is clipped to the polygon: the leader starts it on the border of the area shrunk by
   `planner.leader_margin_m` (shapely) and ends it where its next step would leave that area;
   in the lane d_y keeps the union shape's edge on the lane's line, with `DEADBAND_M` on the
@@ -24,9 +25,10 @@ offsets r (R_i + R_1), Eq. (4.15), grow with z):
 - between lanes the reference goes straight to the next lane's start ("turning"), and is
   always projected into the shrunk area.
 
-The altitude (`planner.baseline_altitude`): `"lane"`, each lane's is the lowest the bandwidth
-supports over the lane's band, H(min b), Eq. (4.19), the band taken at z_max so it contains
-the lane's band at any altitude; `"mean"`, H of the mean bandwidth over the area, everywhere;
+The altitude (`planner.baseline_altitude`): `"lane"`, each lane's is the highest z that the
+least bandwidth over the lane's band supports, H(min b) >= z, Eq. (4.19), the band being the
+union shape's height at z (it grows with z: the highest z that fits, searched on a 0.1 m
+grid; z_min if none does); `"mean"`, H of the mean bandwidth over the area, everywhere;
 `"z_min"`, the lowest allowed, everywhere. The leader's altitude reference is that; the
 followers' is the leader's newest broadcast altitude (`FollowLeaderAltitude`). The mission ends
 when the leader has reached the last lane's end.
@@ -53,6 +55,9 @@ REACHED_M = 0.5
 # How much more than planned a lane's union shape may overlap before the lane follows it, m
 # (a tenth of the L_thr = 20 % overlap of a 30 m union shape).
 DEADBAND_M = 0.6
+# The candidate lane altitudes of the "lane" policy are z_min, z_min + this, ..., z_max, m
+# (the altitude error the metrics tolerate is 0.5 m).
+ALTITUDE_STEP_M = 0.1
 
 
 def band_bandwidth(field, polygon: shapely.Polygon, cell_m: float) -> tuple[np.ndarray, np.ndarray]:
@@ -98,6 +103,10 @@ class LaneReference:
         self.map = altitude
         self.policy = policy
         self.z_fixed = altitude(b_mean_kbps) if policy == "mean" else altitude.z_min
+        span = altitude.z_max - altitude.z_min
+        self.candidates = altitude.z_min + np.linspace(
+            0.0, span, max(2, math.ceil(span / ALTITUDE_STEP_M) + 1)
+        )
         self.tan_half = tan_half
         self.step = np.asarray(step, dtype=float)
         self.overlap = l_thr_pct / 100.0
@@ -118,13 +127,19 @@ class LaneReference:
         """+1 while flying a lane left to right (lanes 0, 2, ...), -1 right to left."""
         return 1 - 2 * ((len(self.lanes) - 1) % 2)
 
-    def _z_for(self, y_low: float, y_high: float) -> float:
-        """The lane altitude of the policy for a band of the area, m."""
+    def _z_for(self, edge: float, per_m: float, *, above: bool) -> float:
+        """The lane altitude of the policy, m. For "lane": the highest candidate z with
+        H(min b) >= z over the band of height per_m z (the union shape's height per metre of
+        altitude) below `edge`, or above it (`above`, the last lane on the lowest edge)."""
         if self.policy != "lane":
             return self.z_fixed
-        rows = (self.rows_y >= y_low) & (self.rows_y <= y_high)
-        b = float(self.rows_b[rows].min()) if rows.any() else math.inf
-        return self.map(b) if math.isfinite(b) else self.map.z_min
+        z = self.candidates
+        low, high = (edge, edge + per_m * z) if above else (edge - per_m * z, edge)
+        low, high = np.broadcast_arrays(low, high)
+        rows = (self.rows_y >= low[:, None]) & (self.rows_y <= high[:, None])
+        b = np.where(rows, self.rows_b, np.inf).min(axis=1)
+        fits = self.map.over(np.where(np.isfinite(b), b, self.map.b_max)) >= z - 1e-9
+        return float(z[fits].max()) if fits.any() else self.map.z_min
 
     @staticmethod
     def _edges(swarm: np.ndarray, half: np.ndarray) -> tuple[float, float]:
@@ -136,15 +151,18 @@ class LaneReference:
         low, high = self._edges(swarm, half)
         height = high - low
         now = max(float(swarm[0, 2]), 1e-9)
-        wide = height * self.map.z_max / now  # the band at z_max holds the lane's at any z
+        per_m = height / now  # the union shape's height per metre of altitude
         if self.lanes:  # overlap the lane flown by L_thr of its union shape's height
             top = max(self._bottom, self.area.y_bottom) + self.overlap * height
         else:
             top = self.area.y_top
-        z = self._z_for(top - wide, top)
-        self._last = top - height * z / now <= self.area.y_bottom
-        if self._last:  # its union shape's bottom on the lowest edge
-            z = min(z, self._z_for(self.area.y_bottom, self.area.y_bottom + wide))
+        # The last lane: on the lowest edge, at an altitude whose union shape reaches the
+        # line (the band [y_bottom, top] is the same from either end, so a lane that would
+        # reach the floor from the line is always one).
+        need = (top - self.area.y_bottom) / per_m
+        z_floor = self._z_for(self.area.y_bottom, per_m, above=True)
+        self._last = z_floor >= need
+        z = z_floor if self._last else min(self._z_for(top, per_m, above=False), need)
         edge = self.area.y_bottom if self._last else top
         # The leader's start: at the side, where the union shape's edge will be on its line.
         y = (edge + (swarm[0, 1] - low) * z / now if self._last
