@@ -236,7 +236,7 @@ def test_a_weight_the_costs_disagree_on_gets_a_run_of_the_scenario_itself(tiny):
     red = [c for c in fig.axes[0].containers if "scenario" in c.get_label()]
     assert len(red) == 1 and red[0].has_xerr
     labels = fig.axes[1].get_legend_handles_labels()[1]
-    assert "stopped at the 800 s limit" in labels and "the scenario's w_z = 2, 3" in labels
+    assert "stopped at the 800 s limit" in labels and "the centre's w_z = 2, 3" in labels
 
 
 def test_the_sensitivity_centre_is_the_thesis_optimum_and_set_wins(tiny):

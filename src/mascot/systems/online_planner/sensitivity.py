@@ -50,7 +50,7 @@ def plot_sensitivity(
 ) -> Figure:
     """Four panels against the weight (log x axis): one point per finished value (`rows`,
     sensitivity.json's: "value", the panels' keys, "mission_complete", "error"), an open marker
-    for a mission stopped by the time limit. `scenario` is the scenario's own run (its
+    for a mission stopped by the time limit. `scenario` is the centre's own run (its
     "values": the distinct values its costs give the weight, and the panels' keys): a red
     marker at its value or, when its costs disagree, at their geometric mean with a bar across
     them. A failed run is left out."""
@@ -78,7 +78,7 @@ def plot_sensitivity(
             err = None if lo == hi else [[at - lo], [hi - at]]
             ax.errorbar([at], [float(own[key])], xerr=err, fmt="o", color="tab:red",
                         markersize=8, capsize=4, zorder=4,
-                        label=f"the scenario's {label} = {shown}")  # fmt: skip
+                        label=f"the centre's {label} = {shown}")  # fmt: skip
         if key == "mission_time_s":
             ax.axhline(max_time_s, color="gray", linestyle=":", linewidth=1,
                        label=f"time limit {max_time_s:g} s")  # fmt: skip
