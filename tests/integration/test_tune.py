@@ -233,7 +233,7 @@ def test_a_weight_the_costs_disagree_on_gets_a_run_of_the_scenario_itself(tiny):
     rows = [{"value": v, **panels} for v in (0.1, 1.0)]
     rows[1] = {**rows[1], "mission_complete": False}
     fig = plot_sensitivity("w_z", rows, {"values": own, **panels}, max_time_s=800.0)
-    red = [c for c in fig.axes[0].containers if "scenario" in c.get_label()]
+    red = [c for c in fig.axes[0].containers if "centre" in c.get_label()]
     assert len(red) == 1 and red[0].has_xerr
     labels = fig.axes[1].get_legend_handles_labels()[1]
     assert "stopped at the 800 s limit" in labels and "the centre's w_z = 2, 3" in labels
