@@ -10,7 +10,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mascot.metrics.coverage_grid import CoverageGrid
-from mascot.planners.online_coverage import ConvexArea, OnlineCoveragePlanner, PlannerSettings
+from mascot.planners.online_coverage import (
+    BACK_M,
+    ConvexArea,
+    OnlineCoveragePlanner,
+    PlannerSettings,
+)
 
 RECT = shapely.Polygon([(0, 0), (100, 0), (100, 60), (0, 60)])
 TRIANGLE = shapely.Polygon([(0, 0), (120, 0), (60, 90)])
@@ -251,7 +256,6 @@ def test_a_hole_just_above_the_lowest_edge_does_not_end_the_mission():
     """The end rule with a planted hole: everything covered but a 4 m strip just above the
     lowest edge (the edge's own cells covered). As printed the mission is done at once; with
     stay_inside the lowest lane is flown and covers the hole."""
-    half = np.full(1, 0.0)
     for stay in (False, True):
         p = planner(stay_inside=stay, dx_max=0.5, dy_max=0.5, gamma=3.0)
         xs, ys = p.grid.cell_centres()
@@ -265,7 +269,6 @@ def test_a_hole_just_above_the_lowest_edge_does_not_end_the_mission():
         assert not p.done
         fly(p, [50.0, 40.0], FORMATION, 5.0)
         assert (p.grid.first_step[hole] >= 0).all() and p.done
-    del half
 
 
 def test_safedist_reaches_a_side_vertex_within_the_union_shapes_band():
@@ -310,3 +313,31 @@ def test_on_an_upper_border_sloping_down_to_a_side_vertex_the_leader_slides_down
     assert not step.turning
     assert step.d[0] > 0 and step.d[1] < 0  # down and on
     assert ConvexArea(pentagon.buffer(-1.0, join_style="mitre")).contains(*(centres[0] + step.d))
+
+
+@pytest.mark.parametrize("open_m", [10.0, 0.5])
+def test_a_lowest_lane_that_leaves_the_floor_open_behind_it_flies_back_once(open_m):
+    """A lowest lane reaching the right side with the lowest edge's first `open_m` metres (its
+    bottom row of cells) still open behind it: with 10 m open (more than `BACK_M`) it turns
+    into one lane back along the floor, and at the other side the sweep ends even if the
+    edge is still open (a corner the footprints cannot reach must not keep it going); with
+    0.5 m open the sweep ends at once (the rectangle N = 8, seed 4, left 202 m^2 in its lower
+    left corner this way before)."""
+    p = planner(stay_inside=True)
+    xs, ys = p.grid.cell_centres()
+    X, Y = np.meshgrid(xs, ys)
+    hole = p.grid.inside & (X < open_m) & (Y < p.grid.cell_m)
+    planted = p.grid.inside & ~hole
+    p.observe(0, np.column_stack([X[planted], Y[planted]]), np.zeros(planted.sum()))
+    right = np.array([[95.5, 5.0], [90.5, 5.0]])  # the union shape on the floor, at the side
+    step = p.plan(1, right, HALF)
+    if open_m < BACK_M:
+        assert p.swept and not step.turning
+        return
+    assert step.turning and not p.swept
+    while p.plan(2, right, HALF).turning:  # the turn on the floor ends at once: a flip
+        pass
+    assert p.direction == -1
+    left = np.array([[4.5, 5.0], [9.5, 5.0]])  # flown back, the strip still open
+    p.plan(3, left, HALF)
+    assert p.swept

@@ -34,8 +34,8 @@ flown outside it and the end rule fires with a hole still open just above the ed
 - *side vertices*: safedist is measured to the border's farthest point within the union
   shape's height band, not on its lowest edge's line, so a border narrowing downward below a
   vertex does not end the lane before the wedge at the vertex is covered;
-- *the end*: when a lane flown along the lowest edge reaches the side (one lane back along the
-  floor if the lane came down within it and left the edge behind it open).
+- *the end*: when a lane flown along the lowest edge reaches the side; if it left more than
+  `BACK_M` of the edge behind it open, one lane back along the floor first (once).
 
 `cleanup` (off by default) then flies the leader to each hole left.
 
@@ -50,7 +50,7 @@ Choices where the thesis is open (docs/thesis-notes.md, ch. 5):
   sample), so a turn moves the swarm down about 1.05 V at the thesis' gamma = 15, not
   gamma V dy_max = 1.5 V (docs/thesis-notes.md, ch. 5, measured): the printed turn leaves
   almost no strip. `turn_end = "steps"` (the default) is Eq. (5.6) as printed: over four convex
-  shapes, N = 3 and 6 and 5 seeds it finished sooner than `"overlap"` in 6 of 8 cases at the
+  shapes, N = 3 and 6 and 5 seeds it finished sooner than `"overlap"` in 7 of 8 cases at the
   same coverage (`ch5_turn_rule_sweep`). `"overlap"` ends a turn earlier, as soon as the union
   shape's projected overlap with what was covered before the turn falls below the middle of
   [L_thr, H_thr].
@@ -71,6 +71,10 @@ from mascot.metrics.coverage_grid import CoverageGrid
 __all__ = ["ConvexArea", "OnlineCoveragePlanner", "PlannerSettings", "PlannerStep"]
 
 _EPS = 1e-9
+# stay_inside: a lowest lane that leaves more of the lowest edge open behind it than this, m,
+# is followed by one lane back along the floor (four 0.25 m cells: a corner's last cells, which
+# the footprints of a lane already on the floor cover, do not cost a lane).
+BACK_M = 1.0
 
 
 @dataclass(frozen=True)
@@ -223,7 +227,7 @@ class OnlineCoveragePlanner:
         self._turn_start = 0  # the overall polygon is what was covered before this step
         self._below = False  # the last union shape lay wholly below the area
         self._swept = False  # stay_inside: the lowest lane reached the side
-        self._lane_on_floor = False  # stay_inside: the current lane began on the floor
+        self._back = False  # stay_inside: the lane back along the floor has begun
         self._turn_low = self._turn_height = 0.0  # the union shape's y_low and V at turn start
         self._target: tuple[int, int] | None = None  # cleanup: the hole flown to (cell index)
         self._skipped: set[tuple[int, int]] = set()  # cleanup: holes the leader cannot reach
@@ -277,12 +281,14 @@ class OnlineCoveragePlanner:
         # Fig. 5.5.1: begin the turn (touching counts); or the leader's reference cannot advance.
         if safedist <= s.safedist or self._leader_at_side(centres, half_sides, dx):
             if s.stay_inside and self._at_floor(centres, half_sides):
-                # The lowest lane is flown (no turn below the area), unless it came down to the
-                # floor within the lane and left the lowest edge behind it open: then one lane
-                # back along the floor.
-                if self._lane_on_floor or not self._bottom_open(centres, half_sides, -direction):
+                # The lowest lane is flown (no turn below the area), unless it left more than
+                # BACK_M of the lowest edge behind it open: then one lane back along the floor
+                # (once: a corner no footprint reaches from inside must not keep it going).
+                behind = self._bottom_open(centres, half_sides, -direction)
+                if self._back or behind < BACK_M:
                     self._swept = True
                     return self.plan(step, centres, half_sides)
+                self._back = True
             height = float(np.max(centres[:, 1] + half_sides) - np.min(centres[:, 1] - half_sides))
             self._turn_low = float(np.min(centres[:, 1] - half_sides))
             self._turn_height = height
@@ -352,15 +358,15 @@ class OnlineCoveragePlanner:
         d[1] = max(d[1], min(self.area.y_bottom - y_low, 0.0))
         return d
 
-    def _bottom_open(self, centres: np.ndarray, half_sides: np.ndarray, direction: int) -> bool:
-        """Some cell of the lowest edge beyond the union shape, toward +x (direction +1) or -x,
-        is not covered yet."""
+    def _bottom_open(self, centres: np.ndarray, half_sides: np.ndarray, direction: int) -> float:
+        """How much of the lowest edge beyond the union shape, toward +x (direction +1) or -x,
+        is not covered yet, m (its open cells' width; 0 when it is all covered)."""
         open_ = self.grid.first_step.ravel()[self._bottom_idx] < 0
         if direction > 0:
             ahead = self._bottom_x > float(np.max(centres[:, 0] + half_sides))
         else:
             ahead = self._bottom_x < float(np.min(centres[:, 0] - half_sides))
-        return bool(np.any(open_ & ahead))
+        return float(np.count_nonzero(open_ & ahead)) * self.grid.cell_m
 
     def _turn(self, step: int, centres: np.ndarray, half_sides: np.ndarray) -> PlannerStep:
         s, direction = self.settings, self.direction
@@ -392,15 +398,13 @@ class OnlineCoveragePlanner:
             if y_low + d[1] < self.area.y_bottom:
                 # On the floor: along it toward the side while the lowest edge ahead is open
                 # and the leader can go on (a sloped border's corner), then the lane.
-                if self._bottom_open(centres, half_sides, direction) and not self._leader_at_side(
-                    centres, half_sides, direction * s.dx_max
-                ):
+                open_ahead = self._bottom_open(centres, half_sides, direction) > 0
+                can_go_on = not self._leader_at_side(centres, half_sides, direction * s.dx_max)
+                if open_ahead and can_go_on:
                     d[0] = direction * s.dx_max
                     self._turn_left = max(self._turn_left, 1)
                 else:
                     self._turn_left = 0
-            if self._turn_left == 0:
-                self._lane_on_floor = y_low + d[1] < self.area.y_bottom
             d = self._keep_inside(centres, half_sides, d)
         if self._turn_left == 0:
             self.flip += 1  # the next lane's overall polygon is still what the turn began on
