@@ -3,12 +3,16 @@
 The NMPC of an agent predicts with `step_casadi` of the same object whose `step` the plant
 (`runtime.plant.ModelPlant`) integrates, so `mascot.testing.check_casadi_twin` on a model tests the
 code that runs on both sides. States and inputs are `(..., n_x)` and `(..., n_u)` arrays (any
-leading agent or time axes); SI units.
+leading agent or time axes); SI units. `command` says what an input is ("velocity" or
+"acceleration"), and `from_motion` the state of a body moving as another plant says (a
+quadrotor's position and velocity), so a plant that is not the model can take the same inputs
+and report states in the same coordinates.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -25,6 +29,7 @@ class SingleIntegrator:
     ts: float
     n_x: int = 3
     n_u: int = 3
+    command: ClassVar[str] = "velocity"
 
     def step(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         return np.asarray(x, dtype=float) + self.ts * np.asarray(u, dtype=float)
@@ -38,6 +43,10 @@ class SingleIntegrator:
     def velocity(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """The velocity over the last sample is the input held over it."""
         return u
+
+    def from_motion(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The state of a body at positions p (..., 3) moving at v: its position."""
+        return np.array(p, dtype=float)
 
     def rollout(self, x0: np.ndarray, inputs: np.ndarray) -> np.ndarray:
         """States x(1..K) (K, 3) from x0 under the inputs (K, 3): `step` applied K times, in
@@ -56,6 +65,7 @@ class DoubleIntegrator:
     ts: float
     n_x: int = 6
     n_u: int = 3
+    command: ClassVar[str] = "acceleration"
 
     def step(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         x, u = np.asarray(x, dtype=float), np.asarray(u, dtype=float)
@@ -74,6 +84,10 @@ class DoubleIntegrator:
     def velocity(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         return x[..., 3:]
 
+    def from_motion(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The state (p, v) of a body at positions p (..., 3) moving at v (..., 3)."""
+        return np.concatenate([p, v], axis=-1)
+
 
 @dataclass(frozen=True)
 class VelocityLag:
@@ -88,6 +102,7 @@ class VelocityLag:
     tau: float
     n_x: int = 6
     n_u: int = 3
+    command: ClassVar[str] = "velocity"
 
     def _rk4(self, x, u, f):
         h = self.ts
@@ -118,3 +133,7 @@ class VelocityLag:
 
     def velocity(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         return x[..., 3:6]
+
+    def from_motion(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The state (p, v) of a body at positions p (..., 3) moving at v (..., 3)."""
+        return np.concatenate([p, v], axis=-1)

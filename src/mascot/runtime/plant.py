@@ -16,7 +16,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-__all__ = ["Dynamics", "ModelPlant", "Plant", "Sensors"]
+__all__ = ["CommandDelay", "Dynamics", "ModelPlant", "Plant", "Sensors"]
 
 
 class Dynamics(Protocol):
@@ -24,6 +24,7 @@ class Dynamics(Protocol):
 
     n_x: int
     n_u: int
+    command: str  # what an input is: "velocity" (m/s) or "acceleration" (m/s^2)
 
     def step(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """NumPy step on (..., n_x) states and (..., n_u) inputs."""
@@ -36,6 +37,9 @@ class Dynamics(Protocol):
 
     def velocity(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """(..., 3) m/s, the velocity of states (..., n_x) reached under the inputs u."""
+
+    def from_motion(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """(..., n_x), the state of a body at positions p (..., 3) moving at velocities v."""
 
 
 class Plant(Protocol):
@@ -94,3 +98,34 @@ class ModelPlant:
     @property
     def velocities(self) -> np.ndarray:
         return self.model.velocity(self.state, self._u)
+
+
+class CommandDelay:
+    """A plant whose commands arrive one control step late (a real link's delay): the command
+    of step k is applied over step k + 1, and every agent hovers in place (zero input) over
+    the first step. Everything else is the wrapped plant's."""
+
+    def __init__(self, plant: Plant) -> None:
+        self.plant = plant
+        self.n_u = plant.n_u
+        self.reset()
+
+    def reset(self) -> None:
+        self.plant.reset()
+        self._pending = np.zeros((len(self.plant.positions), self.n_u))
+
+    def actuate(self, commands: np.ndarray) -> np.ndarray:
+        applied, self._pending = self._pending, np.array(commands, dtype=float)
+        return self.plant.actuate(applied)
+
+    @property
+    def state(self) -> np.ndarray:
+        return self.plant.state
+
+    @property
+    def positions(self) -> np.ndarray:
+        return self.plant.positions
+
+    @property
+    def velocities(self) -> np.ndarray:
+        return self.plant.velocities

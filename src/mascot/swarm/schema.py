@@ -33,9 +33,11 @@ __all__ = [
     "PlantConfig",
     "RoadPath",
     "SemicirclePath",
+    "SensorsConfig",
     "SimulationConfig",
     "SinePath",
     "SwarmConfig",
+    "check_plant",
     "check_sample_time",
 ]
 
@@ -301,6 +303,69 @@ class CommConfig(_Strict):
 
 class PlantConfig(_Strict):
     """What the agents fly on (`mascot.swarm.world.build_plant`): "model", the controller's own
-    prediction model, the same object the agents' controllers predict with."""
+    prediction model, the same object the agents' controllers predict with; "quadrotor", a
+    rigid-body Crazyflie 2.x (Table 6.1) under the cascaded PI-PD velocity loop of Sec. 6.6.2
+    (`runtime.quadrotor`); "crazyflow", the same commands on crazyflow's simulator (the extra
+    `mascot[crazyflow]`). The rigid-body keys apply to "quadrotor" (mass and inertia also to
+    "crazyflow"); `command_delay_steps` to every kind."""
 
-    kind: Literal["model"] = "model"
+    kind: Literal["model", "quadrotor", "crazyflow"] = "model"
+    # The loop ticks ceil(rate_hz ts) times per control step (12 at 10 Hz, 2 at ch. 7's 100 Hz).
+    rate_hz: Range(1, 10000, "Hz", "a flight controller's loop; the thesis' runs at 120 Hz") = 120.0
+    mass_kg: Range(
+        0, 100, "kg", "Table 6.1: 0.028 kg; a multirotor below 100 kg", open_low=True
+    ) = 0.028
+    inertia_kgm2: tuple[
+        Range(0, 100, "kg m^2", "Table 6.1: 1.4e-5, 1.4e-5, 2.17e-5", open_low=True),
+        Range(0, 100, "kg m^2", "Table 6.1: 1.4e-5, 1.4e-5, 2.17e-5", open_low=True),
+        Range(0, 100, "kg m^2", "Table 6.1: 1.4e-5, 1.4e-5, 2.17e-5", open_low=True),
+    ] = (1.4e-5, 1.4e-5, 2.17e-5)
+    thrust_to_weight: Range(
+        1, 20, "-", "Table 6.1: 1.9; below 1 it cannot hover", open_low=True
+    ) = 1.9
+    moment_scale_nm: Range(0, 100, "N m", "Table 6.1: 2e-4 N m", open_low=True) = 2e-4
+    horizontal_kp: Range(0, 1000, "1/s", "1 / 0.3 s: the lag tau of (6.3)", open_low=True) = (
+        1.0 / 0.3
+    )
+    horizontal_ki: Range(0, 1000, "1/s^2", "0: a P loop") = 0.5
+    vertical_kp: Range(0, 1000, "1/s", "1 / 0.3 s: the lag tau of (6.3)", open_low=True) = 1.0 / 0.3
+    vertical_ki: Range(0, 1000, "1/s^2", "0: a P loop") = 0.5
+    tilt_max_deg: Range(0, 60, "deg", "Sec. 6.6.2: 15 deg", open_low=True) = 15.0
+    attitude_bandwidth_hz: Range(0, 100, "Hz", "Sec. 6.6.2: 3 Hz", open_low=True) = 3.0
+    attitude_damping: Range(
+        0, 10, "-", "zeta of the attitude PD; 1: critically damped", open_low=True
+    ) = 1.0
+    gust_std_n: Range(0, 100, "N", "0: no gusts; a Crazyflie weighs 0.27 N") = 0.0
+    gust_time_s: Range(0, 1e4, "s", "the gusts' correlation time", open_low=True) = 1.0
+    command_delay_steps: Range(
+        0, 1, "steps", "0, or the one-step delay of a real link", integer=True
+    ) = 0
+
+
+def check_plant(plant: PlantConfig) -> None:
+    """ValueError naming the first rigid-body key set for a plant kind it does not apply to."""
+    if plant.kind == "model":
+        body = sorted(set(plant.model_fields_set) - {"kind", "command_delay_steps"})
+        if body:
+            raise ValueError(
+                f'plant.{body[0]}: applies to plant.kind = "quadrotor" or "crazyflow", '
+                'not "model" (the controllers\' own model has no rigid body)'
+            )
+        return
+    if plant.kind == "crazyflow":
+        own = {"kind", "command_delay_steps", "mass_kg", "inertia_kgm2"}
+        body = sorted(set(plant.model_fields_set) - own)
+        if body:
+            raise ValueError(
+                f'plant.{body[0]}: applies to plant.kind = "quadrotor", not "crazyflow" '
+                "(crazyflow flies its own controller; of the rigid body it takes mass_kg and "
+                "inertia_kgm2)"
+            )
+
+
+class SensorsConfig(_Strict):
+    """What a drone measures of itself each control step (`swarm.sensing`): its position and
+    velocity with zero-mean Gaussian noise per axis, seeded by the run's seed (0: exact)."""
+
+    position_noise_m: Range(0, 100, "m", "0: exact; GNSS is good to about 1 m") = 0.0
+    velocity_noise_mps: Range(0, 100, "m/s", "0: exact") = 0.0

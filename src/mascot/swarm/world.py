@@ -8,13 +8,24 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+from mascot.controllers.low_level import LowLevelGains
 from mascot.environment.bandwidth import BandwidthField, HotspotField, SampledField, StepField
 from mascot.errors import ConfigError
+from mascot.models.quadrotor import QuadrotorParams
 from mascot.planners.paths import ArcLengthPath, road_path, semicircle_path, sine_path
-from mascot.runtime.plant import Dynamics, ModelPlant, Plant
+from mascot.runtime.plant import CommandDelay, Dynamics, ModelPlant, Plant
+from mascot.runtime.quadrotor import QuadrotorPlant
 from mascot.runtime.transport import IdealTransport, LossyTransport, Transport
 from mascot.swarm.altitude import AltitudeMap
-from mascot.swarm.schema import CommConfig, PlantConfig, RoadPath, SemicirclePath, SinePath
+from mascot.swarm.schema import (
+    CommConfig,
+    PlantConfig,
+    RoadPath,
+    SemicirclePath,
+    SensorsConfig,
+    SinePath,
+)
+from mascot.swarm.sensing import BandwidthSensors
 
 __all__ = [
     "altitude_map",
@@ -23,6 +34,7 @@ __all__ = [
     "build_field",
     "build_path",
     "build_plant",
+    "build_sensors",
     "build_transport",
     "check_path",
     "check_start_separation",
@@ -137,9 +149,55 @@ def build_transport(comm: CommConfig) -> Transport:
     )
 
 
-def build_plant(cfg: PlantConfig, model: Dynamics, x0: np.ndarray) -> Plant:
+def build_plant(
+    cfg: PlantConfig, model: Dynamics, x0: np.ndarray, *, ts: float, seed: int
+) -> Plant:
     """What the agents fly on, from the `plant` section: "model" is `model` itself, the object
-    the agents' controllers predict with; x0 (N, model.n_x) the initial states."""
+    the agents' controllers predict with; "quadrotor" the rigid bodies under their low-level
+    loop (`runtime.quadrotor`), "crazyflow" crazyflow's simulator (`runtime.crazyflow`), both
+    taking `model`'s inputs and reporting states in its coordinates; x0 (N, model.n_x) the
+    initial states, ts the control period s, seed the run's (the gusts)."""
+    params = QuadrotorParams(
+        mass_kg=cfg.mass_kg,
+        inertia_kgm2=tuple(cfg.inertia_kgm2),
+        thrust_to_weight=cfg.thrust_to_weight,
+        moment_scale_nm=cfg.moment_scale_nm,
+    )
     if cfg.kind == "model":
-        return ModelPlant(model, x0)
-    raise ValueError(f"unknown plant kind {cfg.kind!r}")  # the schema allows no other
+        plant: Plant = ModelPlant(model, x0)
+    elif cfg.kind == "quadrotor":
+        gains = LowLevelGains(
+            horizontal_kp=cfg.horizontal_kp,
+            horizontal_ki=cfg.horizontal_ki,
+            vertical_kp=cfg.vertical_kp,
+            vertical_ki=cfg.vertical_ki,
+            tilt_max_deg=cfg.tilt_max_deg,
+            attitude_bandwidth_hz=cfg.attitude_bandwidth_hz,
+            attitude_damping=cfg.attitude_damping,
+        )
+        plant = QuadrotorPlant(
+            model,
+            x0,
+            ts=ts,
+            rate_hz=cfg.rate_hz,
+            params=params,
+            gains=gains,
+            gust_std_n=cfg.gust_std_n,
+            gust_time_s=cfg.gust_time_s,
+            seed=seed,
+        )
+    else:
+        from mascot.runtime.crazyflow import CrazyflowPlant
+
+        plant = CrazyflowPlant(model, x0, ts=ts, params=params)
+    return CommandDelay(plant) if cfg.command_delay_steps else plant
+
+
+def build_sensors(cfg: SensorsConfig, field: BandwidthField, seed: int) -> BandwidthSensors:
+    """The drones' sensors over `field`, with the `sensors` section's noise seeded by `seed`."""
+    return BandwidthSensors(
+        field,
+        position_noise_m=cfg.position_noise_m,
+        velocity_noise_mps=cfg.velocity_noise_mps,
+        seed=seed,
+    )

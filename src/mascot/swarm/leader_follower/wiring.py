@@ -29,8 +29,13 @@ from mascot.swarm.leader_follower.agents import (
 )
 from mascot.swarm.leader_follower.result import LeaderFollowerResult, leader_follower_result
 from mascot.swarm.mission import Mission
-from mascot.swarm.sensing import BandwidthSensors
-from mascot.swarm.world import altitude_map, build_field, build_plant, build_transport
+from mascot.swarm.world import (
+    altitude_map,
+    build_field,
+    build_plant,
+    build_sensors,
+    build_transport,
+)
 
 __all__ = ["leader_follower_agents", "leader_follower_mission", "lossy_channel_note"]
 
@@ -161,9 +166,9 @@ def leader_follower_mission(
         )
 
     return Mission(
-        plant=build_plant(sc.plant, model, start),
+        plant=build_plant(sc.plant, model, start, ts=sc.simulation.ts_s, seed=sc.seed),
         agents=agents,
-        sensors=BandwidthSensors(field),
+        sensors=build_sensors(sc.sensors, field, sc.seed),
         transport=build_transport(sc.comm),
         stop=stop,
         result=build,

@@ -24,8 +24,7 @@ from mascot.runtime.executor import ExecutorTrace
 from mascot.scenarios.schema import MAX_AGENT_STEPS, MAX_STEPS
 from mascot.swarm.altitude import AltitudeMap
 from mascot.swarm.mission import Mission
-from mascot.swarm.sensing import BandwidthSensors
-from mascot.swarm.world import build_plant, build_transport
+from mascot.swarm.world import build_plant, build_sensors, build_transport
 from mascot.systems.et_dmpc.agents import DmpcAgent, TriggerConfig
 from mascot.systems.et_dmpc.result import EtDmpcResult
 from mascot.systems.et_dmpc.schema import EtDmpcScenario, FigureEightPath
@@ -311,9 +310,9 @@ def build_mission(sc: EtDmpcScenario) -> Mission:
         return et_dmpc_result(trace, sc, reference=reference, formation=form, field=field)
 
     return Mission(
-        plant=build_plant(sc.plant, lag, x0),
+        plant=build_plant(sc.plant, lag, x0, ts=sc.simulation.ts_s, seed=sc.seed),
         agents=agents,
-        sensors=BandwidthSensors(field),
+        sensors=build_sensors(sc.sensors, field, sc.seed),
         transport=build_transport(sc.comm),
         stop=None,
         result=result,

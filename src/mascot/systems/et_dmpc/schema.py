@@ -13,7 +13,14 @@ from typing import Annotated, Literal
 from pydantic import Field, model_validator
 
 from mascot.scenarios.schema import OutputConfig, Range, ScenarioBase, _Strict
-from mascot.swarm.schema import AreaConfig, CommConfig, PlantConfig, check_sample_time
+from mascot.swarm.schema import (
+    AreaConfig,
+    CommConfig,
+    PlantConfig,
+    SensorsConfig,
+    check_plant,
+    check_sample_time,
+)
 
 __all__ = [
     "EtCommConfig",
@@ -270,10 +277,12 @@ class EtDmpcScenario(ScenarioBase):
     nmpc: EtNmpc = EtNmpc()
     comm: EtCommConfig = EtCommConfig()
     plant: PlantConfig = PlantConfig()
+    sensors: SensorsConfig = SensorsConfig()
     output: OutputConfig = OutputConfig()
 
     @model_validator(mode="after")
     def _physical(self) -> EtDmpcScenario:
+        check_plant(self.plant)
         nm = self.nmpc
         if self.path.speed_mps > nm.v_max_mps:
             raise ValueError(

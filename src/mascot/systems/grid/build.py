@@ -18,11 +18,11 @@ from mascot.planners.rendezvous import assign_cells, random_start
 from mascot.runtime.executor import ExecutorTrace
 from mascot.scenarios.schema import MAX_AGENT_STEPS, MAX_STEPS
 from mascot.swarm.mission import Mission
-from mascot.swarm.sensing import BandwidthSensors
 from mascot.swarm.world import (
     altitude_map,
     build_field,
     build_plant,
+    build_sensors,
     build_transport,
     check_path,
     check_start_separation,
@@ -125,9 +125,9 @@ def build_grid_mission(sc: SwarmGridScenario) -> Mission:
 
     budget = 0 if rendezvous is None else rendezvous.budget_steps
     return Mission(
-        plant=build_plant(sc.plant, DoubleIntegrator(plan.ts), x0),
+        plant=build_plant(sc.plant, DoubleIntegrator(plan.ts), x0, ts=plan.ts, seed=sc.seed),
         agents=plan.agents(),
-        sensors=BandwidthSensors(field),
+        sensors=build_sensors(sc.sensors, field, sc.seed),
         transport=build_transport(sc.comm),
         stop=stop,
         result=result,

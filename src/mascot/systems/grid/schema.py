@@ -27,8 +27,10 @@ from mascot.swarm.schema import (
     CommConfig,
     PathConfig,
     PlantConfig,
+    SensorsConfig,
     SinePath,
     check_bandwidth_nodes,
+    check_plant,
     check_sample_time,
 )
 
@@ -124,6 +126,7 @@ class SwarmGridScenario(ScenarioBase):
     path: PathConfig = SinePath()
     comm: CommConfig = CommConfig()
     plant: PlantConfig = PlantConfig()
+    sensors: SensorsConfig = SensorsConfig()
     metrics: GridMetricsConfig = GridMetricsConfig()
     output: OutputConfig = OutputConfig()
 
@@ -133,6 +136,7 @@ class SwarmGridScenario(ScenarioBase):
 
     @model_validator(mode="after")
     def _consistent(self) -> SwarmGridScenario:
+        check_plant(self.plant)
         g = self.grid
         self.altitude.check_start(g.initial_altitude_m, "grid.initial_altitude_m")
         if self.path_speed_mps >= g.m_mps:

@@ -29,9 +29,11 @@ from mascot.swarm.schema import (
     CameraConfig,
     CommConfig,
     PlantConfig,
+    SensorsConfig,
     SimulationConfig,
     SwarmConfig,
     check_bandwidth_nodes,
+    check_plant,
 )
 
 __all__ = [
@@ -234,11 +236,13 @@ class OnlineCoverageScenario(ScenarioBase):
     safety: SafetyConfig = SafetyConfig()
     comm: CommConfig = CommConfig()
     plant: PlantConfig = PlantConfig()
+    sensors: SensorsConfig = SensorsConfig()
     metrics: MetricsConfig = MetricsConfig()
     output: OutputConfig = OutputConfig()
 
     @model_validator(mode="after")
     def _physical(self) -> OnlineCoverageScenario:
+        check_plant(self.plant)
         check_leader_follower(self)
         check_raster(self)
         check_bandwidth_nodes(self.area, self.bandwidth)  # as ch. 4's

@@ -22,10 +22,12 @@ from mascot.swarm.schema import (
     CommConfig,
     PathConfig,
     PlantConfig,
+    SensorsConfig,
     SimulationConfig,
     SinePath,
     SwarmConfig,
     check_bandwidth_nodes,
+    check_plant,
 )
 
 __all__ = ["SwarmPathScenario"]
@@ -48,6 +50,7 @@ class SwarmPathScenario(ScenarioBase):
     safety: SafetyConfig = SafetyConfig()
     comm: CommConfig = CommConfig()
     plant: PlantConfig = PlantConfig()
+    sensors: SensorsConfig = SensorsConfig()
     metrics: MetricsConfig = MetricsConfig()
     output: OutputConfig = OutputConfig()
 
@@ -58,6 +61,7 @@ class SwarmPathScenario(ScenarioBase):
 
     @model_validator(mode="after")
     def _physical(self) -> SwarmPathScenario:
+        check_plant(self.plant)
         nm = self.nmpc
         if self.path_speed_mps > nm.leader_uxy_max_mps:
             raise ValueError(
