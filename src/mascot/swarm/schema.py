@@ -305,11 +305,10 @@ class PlantConfig(_Strict):
     """What the agents fly on (`mascot.swarm.world.build_plant`): "model", the controller's own
     prediction model, the same object the agents' controllers predict with; "quadrotor", a
     rigid-body Crazyflie 2.x (Table 6.1) under the cascaded PI-PD velocity loop of Sec. 6.6.2
-    (`runtime.quadrotor`); "crazyflow", the same commands on crazyflow's simulator (the extra
-    `mascot[crazyflow]`). The rigid-body keys apply to "quadrotor" (mass and inertia also to
-    "crazyflow"); `command_delay_steps` to every kind."""
+    (`runtime.quadrotor`). The rigid-body keys apply to "quadrotor"; `command_delay_steps` to
+    every kind."""
 
-    kind: Literal["model", "quadrotor", "crazyflow"] = "model"
+    kind: Literal["model", "quadrotor"] = "model"
     # The loop ticks ceil(rate_hz ts) times per control step (12 at 10 Hz, 2 at ch. 7's 100 Hz).
     rate_hz: Range(1, 10000, "Hz", "a flight controller's loop; the thesis' runs at 120 Hz") = 120.0
     mass_kg: Range(
@@ -343,23 +342,20 @@ class PlantConfig(_Strict):
 
 
 def check_plant(plant: PlantConfig) -> None:
-    """ValueError naming the first rigid-body key set for a plant kind it does not apply to."""
+    """ValueError naming the first rigid-body key off its default for a plant kind it does not
+    apply to."""
     if plant.kind == "model":
-        body = sorted(set(plant.model_fields_set) - {"kind", "command_delay_steps"})
+        # a value, not whether it was given: a resolved scenario gives every key
+        default = PlantConfig()
+        body = [
+            k
+            for k in PlantConfig.model_fields
+            if k not in ("kind", "command_delay_steps") and getattr(plant, k) != getattr(default, k)
+        ]
         if body:
             raise ValueError(
-                f'plant.{body[0]}: applies to plant.kind = "quadrotor" or "crazyflow", '
+                f'plant.{body[0]}: applies to plant.kind = "quadrotor", '
                 'not "model" (the controllers\' own model has no rigid body)'
-            )
-        return
-    if plant.kind == "crazyflow":
-        own = {"kind", "command_delay_steps", "mass_kg", "inertia_kgm2"}
-        body = sorted(set(plant.model_fields_set) - own)
-        if body:
-            raise ValueError(
-                f'plant.{body[0]}: applies to plant.kind = "quadrotor", not "crazyflow" '
-                "(crazyflow flies its own controller; of the rigid body it takes mass_kg and "
-                "inertia_kgm2)"
             )
 
 

@@ -154,18 +154,18 @@ def build_plant(
 ) -> Plant:
     """What the agents fly on, from the `plant` section: "model" is `model` itself, the object
     the agents' controllers predict with; "quadrotor" the rigid bodies under their low-level
-    loop (`runtime.quadrotor`), "crazyflow" crazyflow's simulator (`runtime.crazyflow`), both
-    taking `model`'s inputs and reporting states in its coordinates; x0 (N, model.n_x) the
-    initial states, ts the control period s, seed the run's (the gusts)."""
-    params = QuadrotorParams(
-        mass_kg=cfg.mass_kg,
-        inertia_kgm2=tuple(cfg.inertia_kgm2),
-        thrust_to_weight=cfg.thrust_to_weight,
-        moment_scale_nm=cfg.moment_scale_nm,
-    )
+    loop (`runtime.quadrotor`), taking `model`'s inputs and reporting states in its
+    coordinates. x0 (N, model.n_x) the initial states, ts the control period s, seed the
+    run's (the gusts)."""
     if cfg.kind == "model":
         plant: Plant = ModelPlant(model, x0)
-    elif cfg.kind == "quadrotor":
+    else:
+        params = QuadrotorParams(
+            mass_kg=cfg.mass_kg,
+            inertia_kgm2=tuple(cfg.inertia_kgm2),
+            thrust_to_weight=cfg.thrust_to_weight,
+            moment_scale_nm=cfg.moment_scale_nm,
+        )
         gains = LowLevelGains(
             horizontal_kp=cfg.horizontal_kp,
             horizontal_ki=cfg.horizontal_ki,
@@ -186,10 +186,6 @@ def build_plant(
             gust_time_s=cfg.gust_time_s,
             seed=seed,
         )
-    else:
-        from mascot.runtime.crazyflow import CrazyflowPlant
-
-        plant = CrazyflowPlant(model, x0, ts=ts, params=params)
     return CommandDelay(plant) if cfg.command_delay_steps else plant
 
 
