@@ -15,13 +15,19 @@ $(STAMP): pyproject.toml constraints.txt
 
 install: $(STAMP)
 
+# The tests also run the extras that come as plain wheels (crazyflow's jax and mujoco).
+TEST_STAMP := $(VENV)/.installed-test
+$(TEST_STAMP): $(STAMP)
+	$(BIN)/pip install --quiet -c constraints.txt -e '.[test,dask,crazyflow]'
+	@touch $(TEST_STAMP)
+
 run: $(STAMP)
 	$(BIN)/mascot run experiments/ch4_sine_n5.toml --out out/ch4_sine_n5
 
-test: $(STAMP)
+test: $(TEST_STAMP)
 	$(BIN)/python -m pytest -n 2 -m "not slow" -q
 
-test-all: $(STAMP)
+test-all: $(TEST_STAMP)
 	$(BIN)/python -m pytest -n 2 -q
 
 bench: $(STAMP)

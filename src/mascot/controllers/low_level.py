@@ -55,12 +55,13 @@ class CascadedVelocityLoop:
         wn = 2.0 * math.pi * gains.attitude_bandwidth_hz
         self._kr, self._kw = wn * wn, 2.0 * gains.attitude_damping * wn
 
-    def __call__(self, x, integral, v_sp, a_ff, dt: float, xp=NUMPY):
-        """(action (4), integral (3)) for a rigid-body state x (13, `models.quadrotor`), the
-        integrated velocity errors, velocity setpoints v_sp (3) m/s and feed-forward
-        accelerations a_ff (3) m/s^2, over one period dt s."""
+    def tilt_and_thrust(self, x, integral, v_sp, a_ff, dt: float, xp=NUMPY):
+        """Stages (i) and (ii): (thrust action a_0 in [-1, 1], desired roll, desired pitch (rad),
+        integral (3)) for a rigid-body state x (13, `models.quadrotor`), the integrated
+        velocity errors, velocity setpoints v_sp (3) m/s and feed-forward accelerations
+        a_ff (3) m/s^2, over one period dt s."""
         g, p = self.gains, self.params
-        _, _, _, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz = x
+        _, _, _, vx, vy, vz, qw, qx, qy, qz = x[:10]
         err = (v_sp[0] - vx, v_sp[1] - vy, v_sp[2] - vz)
         kp = (g.horizontal_kp, g.horizontal_kp, g.vertical_kp)
         ki = (g.horizontal_ki, g.horizontal_ki, g.vertical_ki)
@@ -79,6 +80,22 @@ class CascadedVelocityLoop:
         a0_free = 2.0 * p.mass_kg * (GRAVITY + acc[2]) / (r33 * p.max_thrust_n) - 1.0
         a0 = xp.fmin(xp.fmax(a0_free, -1.0), 1.0)
 
+        # conditional integration: a saturated channel does not integrate (the yaw is held
+        # near 0, so the yaw frame's x is pitch's channel and its y roll's)
+        free = (
+            xp.fabs(pitch_free) <= self._tilt,
+            xp.fabs(roll_free) <= self._tilt,
+            xp.fabs(a0_free) <= 1.0,
+        )
+        integral = tuple(integral[i] + xp.where(free[i], err[i], 0.0) * dt for i in range(3))
+        return a0, roll, pitch, integral
+
+    def __call__(self, x, integral, v_sp, a_ff, dt: float, xp=NUMPY):
+        """(action (4), integral (3)): `tilt_and_thrust`, then stage (iii)."""
+        p = self.params
+        a0, roll, pitch, integral = self.tilt_and_thrust(x, integral, v_sp, a_ff, dt, xp)
+        _, _, _, _, _, _, qw, qx, qy, qz, wx, wy, wz = x
+
         # (iii) attitude PD toward q_d = q_y(pitch) q_x(roll) (yaw 0): the rotation error
         # vee(R_d^T R - R^T R_d) / 2 is 2 w_e v_e of q_e = q_d^* q
         cp, sp = xp.cos(0.5 * pitch), xp.sin(0.5 * pitch)
@@ -95,13 +112,4 @@ class CascadedVelocityLoop:
         my = jy * (-kr * 2 * ew * ey - kw * wy) + (jx - jz) * wz * wx
         mz = jz * (-kr * 2 * ew * ez - kw * wz) + (jy - jx) * wx * wy
         moments = [xp.fmin(xp.fmax(m / ms, -1.0), 1.0) for m in (mx, my, mz)]
-
-        # conditional integration: a saturated channel does not integrate (the yaw is held
-        # near 0, so the yaw frame's x is pitch's channel and its y roll's)
-        free = (
-            xp.fabs(pitch_free) <= self._tilt,
-            xp.fabs(roll_free) <= self._tilt,
-            xp.fabs(a0_free) <= 1.0,
-        )
-        integral = tuple(integral[i] + xp.where(free[i], err[i], 0.0) * dt for i in range(3))
         return (a0, *moments), integral

@@ -305,10 +305,12 @@ class PlantConfig(_Strict):
     """What the agents fly on (`mascot.swarm.world.build_plant`): "model", the controller's own
     prediction model, the same object the agents' controllers predict with; "quadrotor", a
     rigid-body Crazyflie 2.x (Table 6.1) under the cascaded PI-PD velocity loop of Sec. 6.6.2
-    (`runtime.quadrotor`). The rigid-body keys apply to "quadrotor"; `command_delay_steps` to
-    every kind."""
+    (`runtime.quadrotor`); "crazyflow", the same commands on crazyflow's simulator (the extra
+    `mascot[crazyflow]`, `runtime.crazyflow`). The rigid-body keys apply to "quadrotor" (the
+    mass, the inertia and the velocity stages' gains also to "crazyflow");
+    `command_delay_steps` to every kind."""
 
-    kind: Literal["model", "quadrotor"] = "model"
+    kind: Literal["model", "quadrotor", "crazyflow"] = "model"
     # The loop ticks ceil(rate_hz ts) times per control step (12 at 10 Hz, 2 at ch. 7's 100 Hz).
     rate_hz: Range(1, 10000, "Hz", "a flight controller's loop; the thesis' runs at 120 Hz") = 120.0
     mass_kg: Range(
@@ -344,19 +346,31 @@ class PlantConfig(_Strict):
 def check_plant(plant: PlantConfig) -> None:
     """ValueError naming the first rigid-body key off its default for a plant kind it does not
     apply to."""
-    if plant.kind == "model":
-        # a value, not whether it was given: a resolved scenario gives every key
-        default = PlantConfig()
-        body = [
-            k
-            for k in PlantConfig.model_fields
-            if k not in ("kind", "command_delay_steps") and getattr(plant, k) != getattr(default, k)
-        ]
-        if body:
-            raise ValueError(
-                f'plant.{body[0]}: applies to plant.kind = "quadrotor", '
-                'not "model" (the controllers\' own model has no rigid body)'
-            )
+    # Its value, not whether it was given: a resolved scenario gives every key.
+    default = PlantConfig()
+    velocity_loop = ("horizontal_kp", "horizontal_ki", "vertical_kp", "vertical_ki", "tilt_max_deg")
+    takes = {
+        "model": (),
+        "crazyflow": ("mass_kg", "inertia_kgm2", *velocity_loop),
+        "quadrotor": None,
+    }[plant.kind]
+    if takes is None:
+        return
+    body = [
+        k
+        for k in PlantConfig.model_fields
+        if k not in ("kind", "command_delay_steps", *takes)
+        and getattr(plant, k) != getattr(default, k)
+    ]
+    if body:
+        why = {
+            "model": "the controllers' own model has no rigid body",
+            "crazyflow": "crazyflow brings its own physics, rotors and attitude loop; it takes "
+            "the mass, the inertia and the velocity stages' gains",
+        }[plant.kind]
+        raise ValueError(
+            f'plant.{body[0]}: applies to plant.kind = "quadrotor", not "{plant.kind}" ({why})'
+        )
 
 
 class SensorsConfig(_Strict):

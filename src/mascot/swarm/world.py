@@ -154,27 +154,36 @@ def build_plant(
 ) -> Plant:
     """What the agents fly on, from the `plant` section: "model" is `model` itself, the object
     the agents' controllers predict with; "quadrotor" the rigid bodies under their low-level
-    loop (`runtime.quadrotor`), taking `model`'s inputs and reporting states in its
-    coordinates. x0 (N, model.n_x) the initial states, ts the control period s, seed the
-    run's (the gusts)."""
+    loop (`runtime.quadrotor`), "crazyflow" crazyflow's simulator (`runtime.crazyflow`, the
+    extra), both taking `model`'s inputs and reporting states in its coordinates. x0
+    (N, model.n_x) the initial states, ts the control period s, seed the run's (the gusts)."""
+    params = QuadrotorParams(
+        mass_kg=cfg.mass_kg,
+        inertia_kgm2=tuple(cfg.inertia_kgm2),
+        thrust_to_weight=cfg.thrust_to_weight,
+        moment_scale_nm=cfg.moment_scale_nm,
+    )
+    gains = LowLevelGains(
+        horizontal_kp=cfg.horizontal_kp,
+        horizontal_ki=cfg.horizontal_ki,
+        vertical_kp=cfg.vertical_kp,
+        vertical_ki=cfg.vertical_ki,
+        tilt_max_deg=cfg.tilt_max_deg,
+        attitude_bandwidth_hz=cfg.attitude_bandwidth_hz,
+        attitude_damping=cfg.attitude_damping,
+    )
     if cfg.kind == "model":
         plant: Plant = ModelPlant(model, x0)
+    elif cfg.kind == "crazyflow":
+        from mascot.runtime.crazyflow import CrazyflowPlant
+
+        try:
+            plant = CrazyflowPlant(model, x0, ts=ts, params=params, gains=gains)
+        except ImportError as exc:
+            raise ConfigError(f"plant.kind: {exc}") from None
+        except ValueError as exc:  # the control period against its rates
+            raise ConfigError(str(exc)) from None
     else:
-        params = QuadrotorParams(
-            mass_kg=cfg.mass_kg,
-            inertia_kgm2=tuple(cfg.inertia_kgm2),
-            thrust_to_weight=cfg.thrust_to_weight,
-            moment_scale_nm=cfg.moment_scale_nm,
-        )
-        gains = LowLevelGains(
-            horizontal_kp=cfg.horizontal_kp,
-            horizontal_ki=cfg.horizontal_ki,
-            vertical_kp=cfg.vertical_kp,
-            vertical_ki=cfg.vertical_ki,
-            tilt_max_deg=cfg.tilt_max_deg,
-            attitude_bandwidth_hz=cfg.attitude_bandwidth_hz,
-            attitude_damping=cfg.attitude_damping,
-        )
         plant = QuadrotorPlant(
             model,
             x0,
