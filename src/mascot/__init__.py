@@ -5,12 +5,12 @@ Distributed control of camera-drone swarms and islanded DC microgrids, built fro
 Applications". The command-line interface is `mascot` (see `mascot --help`).
 """
 
-import os
+import os as _os
 
 # crazyflow (the optional plant, `runtime.crazyflow`) needs SciPy's array-API mode, which can
 # only be chosen before SciPy is first imported: mascot chooses it for every run, so a run
 # computes the same whichever plant it flies on (SciPy on NumPy arrays is unchanged by it).
-os.environ.setdefault("SCIPY_ARRAY_API", "1")
+_os.environ.setdefault("SCIPY_ARRAY_API", "1")
 
 from mascot.errors import ConfigError, SolverFallbackWarning  # noqa: E402
 

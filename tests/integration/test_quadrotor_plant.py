@@ -81,3 +81,14 @@ def test_the_other_swarms_fly_on_the_quadrotor_and_keep_their_claims(name):
         assert m["coverage_pct"] >= 99.0
     else:
         assert m["coverage_gap_time_s"] == 0.0
+
+
+def test_a_study_with_set_is_not_published(mascot_here, tmp_path):
+    """`reproduce --set` changes every run (e.g. the plant); --docs publishes the shipped study
+    only, so the two together are refused before any run."""
+    proc = mascot_here(
+        "reproduce", "quadrotor", "--set", 'plant.kind="quadrotor"', "--docs", "docs", cwd=tmp_path
+    )
+    assert proc.returncode == 2
+    assert "--docs" in proc.stderr and "--set" in proc.stderr
+    assert not any(tmp_path.iterdir())

@@ -9,6 +9,7 @@ SIGINT / SIGTERM (one line, `interrupted`, and no staging folder left behind).
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import math
 import signal
@@ -430,8 +431,12 @@ def reproduce(
     ] = None,
     overwrite: OverwriteOption = False,
     quiet: QuietOption = False,
+    overrides: SetOption = None,
 ) -> None:
     """Reproduce a thesis study's tables and figures beside the thesis' numbers (report.md).
+
+    --set applies to every run of the study (e.g. plant.kind=quadrotor); such a study is not
+    the published one, so --docs refuses it.
 
     A run whose metrics are stored for the same resolved scenario is reused (an interrupted
     study resumes); after changing the code, use --fresh. A failed run does not stop the
@@ -441,10 +446,15 @@ def reproduce(
 
     if study not in STUDIES:
         raise _fail(f"study: {study!r} has no reproduction; allowed: {', '.join(STUDIES)}")
+    if overrides and docs is not None:
+        raise _fail("--docs: publishes the study as shipped; rerun without --set")
     target = out_dir or Path("out") / f"reproduce_{study}"
     try:
         plan = load_study(study)
-        runs = plan.runs(quick=quick)
+        runs = [
+            dataclasses.replace(r, overrides=(*r.overrides, *(overrides or ())))
+            for r in plan.runs(quick=quick)
+        ]
         with study_progress(f"reproduce {study}", len(runs), quiet=quiet) as update:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
@@ -820,11 +830,19 @@ def sensitivity(
 @app.command()
 def bench(
     quick: Annotated[bool, typer.Option("--quick", help="Shorter measurements.")] = False,
+    only: Annotated[
+        list[str] | None,
+        typer.Option("--only", help="Run these benchmark modules only (e.g. plant, ch6)."),
+    ] = None,
 ) -> None:
     """Measure the performance targets (ratios against baselines measured in the same run)."""
-    from mascot.benchmarks import run_benchmarks
+    from mascot.benchmarks import benchmark_modules, run_benchmarks
 
-    rows = run_benchmarks(quick=quick, console=console)
+    names = [m.rsplit(".bench_", 1)[1] for m in benchmark_modules()]
+    unknown = [o for o in only or () if o not in names]
+    if unknown:
+        raise _fail(f"--only: no benchmark {unknown[0]!r}; one of {', '.join(names)}")
+    rows = run_benchmarks(quick=quick, console=console, only=only)
     table = Table("benchmark", "measured", "baseline", "ratio", "target", "ok")
     failed = False
     for row in rows:

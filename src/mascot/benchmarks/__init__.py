@@ -51,9 +51,14 @@ def benchmark_modules() -> list[str]:
     )
 
 
-def run_benchmarks(*, quick: bool = False, console=None) -> list[BenchRow]:
+def run_benchmarks(
+    *, quick: bool = False, console=None, only: list[str] | None = None
+) -> list[BenchRow]:
+    """Every benchmark module's rows (`only`: the modules named bench_<name> for these)."""
     rows: list[BenchRow] = []
     for name in benchmark_modules():
+        if only and name.rsplit(".bench_", 1)[1] not in only:
+            continue
         if console is not None:
             console.print(f"running {name.rsplit('.', 1)[1]} ...")
         rows += importlib.import_module(name).benchmarks(quick=quick)

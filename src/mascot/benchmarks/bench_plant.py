@@ -57,6 +57,7 @@ def benchmarks(quick: bool = False) -> list[BenchRow]:
     laps = "path.laps=0.25" if quick else "path.laps=1.0"
     with one_core():
         plant_ms, numpy_ms = _plant_step_ms(200 if quick else 1000)
+        _mission(["path.laps=0.05"])  # warm: the first mission of a process pays its imports
         model = _mission([laps])
         quad = _mission([laps, 'plant.kind="quadrotor"'])
     steps = len(model.time) - 1

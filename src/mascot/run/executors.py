@@ -15,6 +15,7 @@ import os
 import shutil
 import signal
 import socket
+import sys
 import tempfile
 import time
 from collections.abc import Iterator
@@ -115,7 +116,12 @@ def _local(jobs: int) -> Iterator[Executor | None]:
         yield None
         return
     tmp_root = tempfile.mkdtemp(prefix="mascot-study-")
-    pool = _Pool(max_workers=jobs, initializer=_worker_init, initargs=(tmp_root,))
+    # A process that has loaded JAX (the crazyflow plant, built by a check) runs threads that a
+    # fork would copy mid-work (a deadlock): its workers start fresh instead.
+    context = multiprocessing.get_context("spawn" if "jax" in sys.modules else None)
+    pool = _Pool(
+        max_workers=jobs, mp_context=context, initializer=_worker_init, initargs=(tmp_root,)
+    )
     try:
         yield pool
     except BaseException:
