@@ -15,10 +15,11 @@ $(STAMP): pyproject.toml constraints.txt
 
 install: $(STAMP)
 
-# The tests also run the extras that come as plain wheels (crazyflow's jax and mujoco).
+# The tests also run the extras that come as plain wheels (crazyflow's jax and mujoco,
+# rosbags).
 TEST_STAMP := $(VENV)/.installed-test
 $(TEST_STAMP): $(STAMP)
-	$(BIN)/pip install --quiet -c constraints.txt -e '.[test,dask,crazyflow]'
+	$(BIN)/pip install --quiet -c constraints.txt -e '.[test,dask,crazyflow,ros]'
 	@touch $(TEST_STAMP)
 
 run: $(STAMP)

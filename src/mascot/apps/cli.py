@@ -301,6 +301,14 @@ def run(
     as_json: Annotated[bool, typer.Option("--json", help="Print metrics.json to stdout.")] = False,
     overwrite: OverwriteOption = False,
     quiet: QuietOption = False,
+    bag: Annotated[
+        Path | None,
+        typer.Option(
+            "--bag",
+            help="Also record the run as a ROS 2 bag (rosbag2, MCAP) at this new path "
+            "(the extra mascot[ros]).",
+        ),
+    ] = None,
 ) -> None:
     """Run a scenario and write metrics.json, trace.npz, scenario.resolved.toml and plots."""
     from mascot.run.pipeline import prepare_run
@@ -313,7 +321,7 @@ def run(
         target = out_dir or Path("out") / path.stem
         prepared = prepare_run(
             sc, target, plots=False if no_plots else None, animate=animate or None,
-            overwrite=overwrite,
+            overwrite=overwrite, bag=bag,
         )  # fmt: skip
         runner = runner_for(sc)
         note = runner.note(sc) if runner.note else None

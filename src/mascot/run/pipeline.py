@@ -73,6 +73,7 @@ class PreparedRun:
     plots: bool
     animate: bool
     overwrite: bool
+    bag: Path | None = None
 
     @property
     def horizon_s(self) -> float:
@@ -104,6 +105,11 @@ class PreparedRun:
             if self.animate:
                 tell("writing mission.gif")
                 result.animate(tmp / "mission.gif")
+        if self.bag is not None:
+            from mascot.run.bag import write_bag
+
+            tell("writing the ROS 2 bag")
+            write_bag(self.bag, result)
         return RunOutput(result, metrics, self.out_dir)
 
 
@@ -114,19 +120,25 @@ def prepare_run(
     plots: bool | None = None,
     animate: bool | None = None,
     overwrite: bool = False,
+    bag: str | Path | None = None,
 ) -> PreparedRun:
     """Every check of a run before its first simulated step: the options, the mission built
-    (`Runner.build`), the output folder. Plots and animation default to the scenario's
-    `output` section."""
+    (`Runner.build`), the output folder, the bag's path (`run.bag`). Plots and animation
+    default to the scenario's `output` section."""
     out_dir = Path(out_dir)
     runner = runner_for(scenario)
     want_plots = scenario.output.plots if plots is None else plots
     want_gif = getattr(scenario.output, "animate", False) if animate is None else animate
     if want_gif and not runner.animates:
         raise ConfigError(f"--animate: {scenario.kind} scenarios have no animation")
+    if bag is not None:
+        from mascot.run.bag import check_bag
+
+        bag = Path(bag)
+        check_bag(bag, runner.result)
     mission = runner.build(scenario)
     check_output_folder(out_dir, overwrite=overwrite)
-    return PreparedRun(scenario, mission, out_dir, want_plots, want_gif, overwrite)
+    return PreparedRun(scenario, mission, out_dir, want_plots, want_gif, overwrite, bag)
 
 
 def run_scenario(

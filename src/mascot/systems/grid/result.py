@@ -53,6 +53,7 @@ class GridResult(SwarmTrace):
         """Slice of the state samples of the mission proper, every `every`-th sample."""
         return slice(self.mission_start, None, every)
 
+    INPUT_KIND: ClassVar[str] = "acceleration"  # (7.27); what a bag records them as
     HEADLINE_METRICS: ClassVar[tuple[str, ...]] = (
         "covered_area_m2",
         "covered_area_in_target_m2",
