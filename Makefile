@@ -16,10 +16,10 @@ $(STAMP): pyproject.toml constraints.txt
 install: $(STAMP)
 
 # The tests also run the extras that come as plain wheels (crazyflow's jax and mujoco,
-# rosbags).
+# rosbags, zenoh).
 TEST_STAMP := $(VENV)/.installed-test
 $(TEST_STAMP): $(STAMP)
-	$(BIN)/pip install --quiet -c constraints.txt -e '.[test,dask,crazyflow,ros]'
+	$(BIN)/pip install --quiet -c constraints.txt -e '.[test,dask,crazyflow,ros,zenoh]'
 	@touch $(TEST_STAMP)
 
 run: $(STAMP)

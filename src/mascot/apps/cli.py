@@ -348,6 +348,68 @@ def run(
 
 
 @app.command()
+def launch(
+    scenario: ScenarioArgument,
+    out_dir: Annotated[
+        Path | None,
+        typer.Option("--out", help="Output folder (default: out/NAME, NAME the scenario's)."),
+    ] = None,
+    overrides: SetOption = None,
+    port: Annotated[
+        int | None,
+        typer.Option(
+            "--port", min=1, max=65535, help="Loopback port to listen on (default: a free one)."
+        ),
+    ] = None,
+    no_plots: Annotated[bool, typer.Option("--no-plots", help="Skip the PNG plots.")] = False,
+    overwrite: OverwriteOption = False,
+    quiet: QuietOption = False,
+) -> None:
+    """Run a swarm scenario as a world process and one process per agent over Zenoh
+    (lockstep: the same run folder as `mascot run`; the extra mascot[zenoh])."""
+    from mascot.run.launch import Launch
+
+    try:
+        path = _scenario_path(scenario)
+        target = out_dir or Path("out") / path.stem
+        run = Launch(path, overrides or [], target, port=port, overwrite=overwrite,
+                     plots=False if no_plots else None)  # fmt: skip
+        if not quiet:
+            console.print(f"{run.n_agents} agent processes over Zenoh at {run.endpoint}",
+                          highlight=False)  # fmt: skip
+        with progress_bar(path.stem, run.horizon_s, quiet=quiet) as bar:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                result = run.run(bar, bar and bar.stage)
+    except ConfigError as err:
+        raise _fail(str(err)) from None
+    _warn(caught)
+    if not quiet:
+        out.print(summary_table(result.metrics))
+    out.print(f"results in {escape(str(result.out_dir))}", highlight=False, soft_wrap=True)
+
+
+@app.command()
+def agent(
+    index: Annotated[int, typer.Option("--id", help="The agent's index (0: the leader).")],
+    scenario: Annotated[str, typer.Option("--scenario", help="The scenario the world runs.")],
+    connect: Annotated[str, typer.Option("--connect", help="The world's endpoint, tcp/HOST:PORT.")],
+    swarm: Annotated[
+        str | None, typer.Option("--swarm", help="The swarm's key name (default: the scenario's).")
+    ] = None,
+    overrides: SetOption = None,
+) -> None:
+    """Serve one agent of a launched swarm (started by `mascot launch`, or by hand)."""
+    from mascot.run.launch import serve, swarm_name
+
+    try:
+        path = _scenario_path(scenario)
+        serve(path, overrides or [], index, connect, swarm or swarm_name(path.stem))
+    except ConfigError as err:
+        raise _fail(str(err)) from None
+
+
+@app.command()
 def validate(
     scenario: Annotated[
         str, typer.Argument(help="Scenario, comparison or sweep file, or a shipped name.")
