@@ -34,7 +34,7 @@ REPO = Path(__file__).resolve().parents[2]
 SHIPPED_SCENARIOS = sorted(p.stem for p in (REPO / "src" / "mascot" / "experiments").glob("*.toml"))
 BENCH_MODULES = [
     f"mascot.benchmarks.bench_{b}"
-    for b in ("ch4", "ch5", "ch6", "ch7", "ch8", "coverage_grid", "plant", "runtime")
+    for b in ("ch4", "ch5", "ch6", "ch7", "ch8", "coverage_grid", "launch", "plant", "runtime")
 ]
 # Not part of the project: left out of the copy the wheel is built from.
 NOT_SOURCE = (

@@ -118,6 +118,7 @@ class Launch:
                 )
             _wait_for_agents(remote, session, swarm, n, children)
             proxies = [remote.RemoteAgent(session, swarm, i) for i in range(n)]
+            self.proxies = proxies  # their call counts and times, after the run
             self.prepared.mission.agents = proxies
             return self.prepared.run(progress, stage)
         finally:

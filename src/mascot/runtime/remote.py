@@ -122,6 +122,7 @@ class RemoteAgent:
         self.session, self.swarm, self.index = session, swarm, index
         self._querier = session.declare_querier(call_key(swarm, index), timeout=CALL_TIMEOUT_S)
         self.bytes_sent = self.bytes_received = 0
+        self.call_s: dict[str, list[float]] = {}  # round-trip times by call, s
         index_back, self.bounds = self._call("hello")
         if index_back != index:
             raise RuntimeError(f"agent {index} answered as agent {index_back}")
@@ -129,10 +130,12 @@ class RemoteAgent:
     def _call(self, name: str, *args: Any) -> Any:
         payload = pickle.dumps((name, args), protocol=pickle.HIGHEST_PROTOCOL)
         self.bytes_sent += len(payload)
+        start = time.perf_counter()
         for reply in self._querier.get(payload=payload):
             if reply.ok is None:
                 raise RuntimeError(f"agent {self.index}: {reply.err.payload.to_string()}")
             data = reply.ok.payload.to_bytes()
+            self.call_s.setdefault(name, []).append(time.perf_counter() - start)
             self.bytes_received += len(data)
             return pickle.loads(data)
         raise TimeoutError(f"agent {self.index} did not answer {name} within {CALL_TIMEOUT_S} s")
