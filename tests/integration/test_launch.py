@@ -38,10 +38,16 @@ def agent_processes(port: int) -> list[str]:
     return found
 
 
-@pytest.mark.parametrize("n", [3, 5])
-def test_lockstep_over_zenoh_is_the_in_process_run(mascot_here, tmp_path, n):
+@pytest.mark.parametrize(
+    ("n", "channel"),
+    [(3, ()), (5, ()), (5, ("--set", "comm.loss=0.2", "--set", "comm.delay_steps=1"))],
+    ids=["n3", "n5", "n5-lossy"],
+)
+def test_lockstep_over_zenoh_is_the_in_process_run(mascot_here, tmp_path, n, channel):
+    """The same seed gives the same run, the channel's keys included (its loss and delay are
+    drawn in the world, as in one process)."""
     port = free_port()
-    sets = ("--set", f"swarm.n_agents={n}", *SHORT)
+    sets = ("--set", f"swarm.n_agents={n}", *channel, *SHORT)
     launched = mascot_here(
         "launch", "ch6_expC_n5", *sets, "--out", "launched", "--port", str(port), cwd=tmp_path
     )
