@@ -39,6 +39,10 @@ SYSTEM = System(
             "mascot.systems.et_dmpc.study:CH6",
             "Figs. 6.6.3-6.6.9, Tables 6.3, 6.4; loss, delay, N up to 64",
         ),
+        "faults": (
+            "mascot.systems.et_dmpc.fault_study:FAULTS",
+            "experiment A on a lossy, delayed network: RMSE, rho, d_min against the loss",
+        ),
         "quadrotor": (
             "mascot.systems.et_dmpc.plant_study:QUADROTOR",
             "the swarms on the quadrotor plant beside their own model; the loop's step response",
