@@ -113,3 +113,33 @@ def test_an_unreachable_endpoint_is_one_line(mascot_here, tmp_path):
     assert "\n" not in line and line.startswith(
         f"error: --connect: cannot reach tcp/127.0.0.1:{port}"
     )
+
+
+def test_realtime_paces_the_steps_and_keeps_the_numbers(mascot_here, tmp_path):
+    """--clock realtime applies each step's commands Ts after the previous one's: the run takes
+    at least its simulated time on the wall clock, reports its deadline misses, and computes
+    what lockstep computes."""
+    import time
+
+    sets = ("--set", "path.laps=0.05", "--set", "swarm.n_agents=3", "--no-plots")
+    start = time.monotonic()
+    real = mascot_here("launch", "ch6_expC_n5", *sets, "--clock", "realtime", "--out", "rt",
+                       cwd=tmp_path)  # fmt: skip
+    wall = time.monotonic() - start
+    assert real.returncode == 0, real.stderr
+    assert "realtime: " in real.stdout and "deadline" in real.stdout
+    lock = mascot_here("launch", "ch6_expC_n5", *sets, "--quiet", "--out", "ls", cwd=tmp_path)
+    assert lock.returncode == 0, lock.stderr
+    a = json.loads((tmp_path / "rt" / "metrics.json").read_text())
+    b = json.loads((tmp_path / "ls" / "metrics.json").read_text())
+    assert wall >= a["mission_time_s"]
+    assert {k: v for k, v in a.items() if not k.startswith(TIMING)} == {
+        k: v for k, v in b.items() if not k.startswith(TIMING)
+    }
+
+
+def test_an_unknown_clock_is_refused(mascot_here, tmp_path):
+    proc = mascot_here("launch", "ch6_expC_n5", "--clock", "fast", "--quiet", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == "error: --clock: one of lockstep, realtime, got 'fast'"
+    assert not any(tmp_path.iterdir())

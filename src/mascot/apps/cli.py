@@ -364,6 +364,12 @@ def launch(
     no_plots: Annotated[bool, typer.Option("--no-plots", help="Skip the PNG plots.")] = False,
     overwrite: OverwriteOption = False,
     quiet: QuietOption = False,
+    clock: Annotated[
+        str,
+        typer.Option(
+            "--clock", help="lockstep (as fast as it goes) or realtime (the scenario's rate)."
+        ),
+    ] = "lockstep",
 ) -> None:
     """Run a swarm scenario as a world process and one process per agent over Zenoh
     (lockstep: the same run folder as `mascot run`; the extra mascot[zenoh])."""
@@ -373,7 +379,7 @@ def launch(
         path = _scenario_path(scenario)
         target = out_dir or Path("out") / path.stem
         run = Launch(path, overrides or [], target, port=port, overwrite=overwrite,
-                     plots=False if no_plots else None)  # fmt: skip
+                     plots=False if no_plots else None, clock=clock)  # fmt: skip
         if not quiet:
             console.print(f"{run.n_agents} agent processes over Zenoh at {run.endpoint}",
                           highlight=False)  # fmt: skip
@@ -386,6 +392,12 @@ def launch(
     _warn(caught)
     if not quiet:
         out.print(summary_table(result.metrics))
+    if run.clock is not None:
+        c = run.clock
+        out.print(
+            f"realtime: {c.misses} of {c.steps} steps missed their {1e3 * c.ts:.0f} ms "
+            f"deadline (longest step {1e3 * c.worst_s:.0f} ms)", highlight=False, soft_wrap=True,
+        )  # fmt: skip
     out.print(f"results in {escape(str(result.out_dir))}", highlight=False, soft_wrap=True)
 
 

@@ -6,6 +6,10 @@ The world process (this one) builds the mission as `mascot run` does (every chec
 listens on a loopback endpoint, starts the agent processes, waits for each one's liveliness
 token, and runs the lockstep executor with `RemoteAgent` stand-ins: its plant, sensors and
 transport are the mission's own, so a lockstep launch equals `mascot run` for the same seed.
+With `--clock realtime` the world also paces every control step to the wall clock (its
+commands applied Ts after the previous step's, `runtime.plant.WallClock`) and reports the
+steps that missed that deadline; the agents still answer every call, so the numbers are the
+lockstep run's.
 Every process exits by itself at the end, on an error, or on Ctrl-C: the agents are told to
 stop, waited for, and killed past a grace period.
 """
@@ -24,9 +28,11 @@ from mascot.errors import ConfigError
 from mascot.run.pipeline import ProgressCallback, RunOutput, prepare_run
 from mascot.run.registry import runner_for
 from mascot.run.scenarios import load_scenario
+from mascot.runtime.plant import WallClock
 
 __all__ = ["Launch", "serve", "swarm_name"]
 
+CLOCKS = ("lockstep", "realtime")
 START_TIMEOUT_S = 120.0  # every agent process built its mission and declared its token
 EXIT_GRACE_S = 10.0
 
@@ -76,7 +82,10 @@ class Launch:
         port: int | None = None,
         overwrite: bool = False,
         plots: bool | None = None,
+        clock: str = "lockstep",
     ) -> None:
+        if clock not in CLOCKS:
+            raise ConfigError(f"--clock: one of {', '.join(CLOCKS)}, got {clock!r}")
         self.remote = _zenoh_or_config_error()
         if port is None:
             port = _free_port()
@@ -85,8 +94,12 @@ class Launch:
         self.scenario, self.overrides = scenario, list(overrides)
         sc = load_scenario(scenario, overrides)
         self.prepared = prepare_run(sc, out_dir, plots=plots, overwrite=overwrite)
-        if not hasattr(self.prepared.mission, "agents"):
+        mission = self.prepared.mission
+        if not hasattr(mission, "agents"):
             raise ConfigError(f"launch: {sc.kind} scenarios have no agents")
+        self.clock = None
+        if clock == "realtime":
+            self.clock = mission.plant = WallClock(mission.plant, mission.ts)
         self.endpoint = f"tcp/127.0.0.1:{port}"
         self.swarm = f"{swarm_name(sc.name)}-{os.getpid()}"
 

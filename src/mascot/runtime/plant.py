@@ -11,12 +11,13 @@ of the true state goes through the system's sensors, which read the plant's `pos
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from typing import Any, Protocol
 
 import numpy as np
 
-__all__ = ["CommandDelay", "Dynamics", "ModelPlant", "Plant", "Sensors"]
+__all__ = ["CommandDelay", "Dynamics", "ModelPlant", "Plant", "Sensors", "WallClock"]
 
 
 class Dynamics(Protocol):
@@ -117,6 +118,52 @@ class CommandDelay:
     def actuate(self, commands: np.ndarray) -> np.ndarray:
         applied, self._pending = self._pending, np.array(commands, dtype=float)
         return self.plant.actuate(applied)
+
+    @property
+    def state(self) -> np.ndarray:
+        return self.plant.state
+
+    @property
+    def positions(self) -> np.ndarray:
+        return self.plant.positions
+
+    @property
+    def velocities(self) -> np.ndarray:
+        return self.plant.velocities
+
+
+class WallClock:
+    """A plant paced to the wall clock: the commands of control step k are applied at
+    t0 + (k + 1) ts of real time, t0 the first actuation's start (the agents' calls of a step
+    then have ts of real time, as on a drone's 10 Hz loop). A step whose calls took longer
+    is applied at once and counted as a deadline miss (`misses`; `worst_s` the longest a
+    step's work took, from one actuation to the next, the first step's aside). Everything
+    else is the wrapped plant's, so the run's numbers are unchanged."""
+
+    def __init__(self, plant: Plant, ts: float) -> None:
+        self.plant, self.ts = plant, ts
+        self.n_u = plant.n_u
+        self.reset()
+
+    def reset(self) -> None:
+        self.plant.reset()
+        self._k, self._t0, self._last = 0, None, None
+        self.misses, self.steps, self.worst_s = 0, 0, 0.0
+
+    def actuate(self, commands: np.ndarray) -> np.ndarray:
+        now = time.monotonic()
+        if self._t0 is None:  # the first step: its calls started the clock
+            self._t0, self._last = now - self.ts, now
+        self.worst_s = max(self.worst_s, now - self._last)
+        deadline = self._t0 + (self._k + 1) * self.ts
+        if now > deadline:
+            self.misses += 1
+        else:
+            time.sleep(deadline - now)
+        self._k += 1
+        self.steps += 1
+        self._last = time.monotonic()
+        return self.plant.actuate(commands)
 
     @property
     def state(self) -> np.ndarray:
