@@ -101,7 +101,25 @@ class ModelPlant:
         return self.model.velocity(self.state, self._u)
 
 
-class CommandDelay:
+class _Wrapper:
+    """A plant that changes how commands reach `plant` and keeps everything else of it."""
+
+    plant: Plant
+
+    @property
+    def state(self) -> np.ndarray:
+        return self.plant.state
+
+    @property
+    def positions(self) -> np.ndarray:
+        return self.plant.positions
+
+    @property
+    def velocities(self) -> np.ndarray:
+        return self.plant.velocities
+
+
+class CommandDelay(_Wrapper):
     """A plant whose commands arrive one control step late (a real link's delay): the command
     of step k is applied over step k + 1, and every agent hovers in place (zero input) over
     the first step. Everything else is the wrapped plant's."""
@@ -119,20 +137,8 @@ class CommandDelay:
         applied, self._pending = self._pending, np.array(commands, dtype=float)
         return self.plant.actuate(applied)
 
-    @property
-    def state(self) -> np.ndarray:
-        return self.plant.state
 
-    @property
-    def positions(self) -> np.ndarray:
-        return self.plant.positions
-
-    @property
-    def velocities(self) -> np.ndarray:
-        return self.plant.velocities
-
-
-class WallClock:
+class WallClock(_Wrapper):
     """A plant paced to the wall clock: the commands of control step k are applied at
     t0 + (k + 1) ts of real time, t0 the first actuation's start (the agents' calls of a step
     then have ts of real time, as on a drone's 10 Hz loop). A step whose calls took longer
@@ -164,15 +170,3 @@ class WallClock:
         self.steps += 1
         self._last = time.monotonic()
         return self.plant.actuate(commands)
-
-    @property
-    def state(self) -> np.ndarray:
-        return self.plant.state
-
-    @property
-    def positions(self) -> np.ndarray:
-        return self.plant.positions
-
-    @property
-    def velocities(self) -> np.ndarray:
-        return self.plant.velocities
