@@ -128,6 +128,7 @@ def test_realtime_paces_the_steps_and_keeps_the_numbers(mascot_here, tmp_path):
     wall = time.monotonic() - start
     assert real.returncode == 0, real.stderr
     assert "realtime: " in real.stdout and "deadline" in real.stdout
+    assert "over Zenoh: " in real.stdout and " agent calls" in real.stdout
     lock = mascot_here("launch", "ch6_expC_n5", *sets, "--quiet", "--out", "ls", cwd=tmp_path)
     assert lock.returncode == 0, lock.stderr
     a = json.loads((tmp_path / "rt" / "metrics.json").read_text())

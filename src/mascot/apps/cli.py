@@ -392,6 +392,12 @@ def launch(
     _warn(caught)
     if not quiet:
         out.print(summary_table(result.metrics))
+    calls = sum(len(v) for p in run.proxies for v in p.call_s.values())
+    wire = sum(p.bytes_sent + p.bytes_received for p in run.proxies)
+    out.print(
+        f"over Zenoh: {calls:,} agent calls, {wire / 1e6:.2f} MB of calls and answers "
+        "(the agents' own messages inside them are bytes_sent)", highlight=False, soft_wrap=True,
+    )  # fmt: skip
     if run.clock is not None:
         c = run.clock
         out.print(

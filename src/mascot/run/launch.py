@@ -98,6 +98,7 @@ class Launch:
         if not hasattr(mission, "agents"):
             raise ConfigError(f"launch: {sc.kind} scenarios have no agents")
         self.clock = None
+        self.proxies: list = []  # the agents' stand-ins, with their call counts, after `run`
         if clock == "realtime":
             self.clock = mission.plant = WallClock(mission.plant, mission.ts)
         self.endpoint = f"tcp/127.0.0.1:{port}"
