@@ -56,6 +56,11 @@ SetOption = Annotated[
 QuietOption = Annotated[
     bool, typer.Option("--quiet", "-q", help="No progress bar or summary, only the results path.")
 ]
+RunOutOption = Annotated[
+    Path | None,
+    typer.Option("--out", help="Output folder (default: out/NAME, NAME the scenario's)."),
+]
+NoPlotsOption = Annotated[bool, typer.Option("--no-plots", help="Skip the PNG plots.")]
 OverwriteOption = Annotated[
     bool,
     typer.Option(
@@ -291,13 +296,10 @@ def _scenario_path(name: str) -> Path:
 @app.command()
 def run(
     scenario: ScenarioArgument,
-    out_dir: Annotated[
-        Path | None,
-        typer.Option("--out", help="Output folder (default: out/NAME, NAME the scenario's)."),
-    ] = None,
+    out_dir: RunOutOption = None,
     overrides: SetOption = None,
     animate: Annotated[bool, typer.Option("--animate", help="Also write mission.gif.")] = False,
-    no_plots: Annotated[bool, typer.Option("--no-plots", help="Skip the PNG plots.")] = False,
+    no_plots: NoPlotsOption = False,
     as_json: Annotated[bool, typer.Option("--json", help="Print metrics.json to stdout.")] = False,
     overwrite: OverwriteOption = False,
     quiet: QuietOption = False,
@@ -350,10 +352,7 @@ def run(
 @app.command()
 def launch(
     scenario: ScenarioArgument,
-    out_dir: Annotated[
-        Path | None,
-        typer.Option("--out", help="Output folder (default: out/NAME, NAME the scenario's)."),
-    ] = None,
+    out_dir: RunOutOption = None,
     overrides: SetOption = None,
     port: Annotated[
         int | None,
@@ -361,7 +360,7 @@ def launch(
             "--port", min=1, max=65535, help="Loopback port to listen on (default: a free one)."
         ),
     ] = None,
-    no_plots: Annotated[bool, typer.Option("--no-plots", help="Skip the PNG plots.")] = False,
+    no_plots: NoPlotsOption = False,
     overwrite: OverwriteOption = False,
     quiet: QuietOption = False,
     clock: Annotated[

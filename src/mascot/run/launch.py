@@ -21,6 +21,7 @@ import re
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -127,9 +128,11 @@ class Launch:
                 argv = [sys.executable, "-m", "mascot", "agent", "--id", str(i),
                         "--scenario", str(self.scenario), "--connect", self.endpoint,
                         "--swarm", swarm, *sets]  # fmt: skip
-                children.append(
-                    subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-                )
+                # stderr to a file, not a pipe: a pipe nobody drains blocks a chatty agent
+                log = tempfile.TemporaryFile()
+                child = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=log)
+                child.log = log
+                children.append(child)
             _wait_for_agents(remote, session, swarm, n, children)
             proxies = [remote.RemoteAgent(session, swarm, i) for i in range(n)]
             self.proxies = proxies  # their call counts and times, after the run
@@ -151,7 +154,8 @@ def _wait_for_agents(remote, session, swarm: str, n: int, children) -> None:
     while time.monotonic() < deadline:
         for i, child in enumerate(children):
             if child.poll() is not None:
-                err = (child.stderr.read() or b"").decode(errors="replace").strip()
+                child.log.seek(0)
+                err = child.log.read().decode(errors="replace").strip()
                 last = err.splitlines()[-1] if err else f"exit code {child.returncode}"
                 raise ConfigError(f"launch: agent {i} stopped before the run: {last}")
         if len(remote.wait_alive(session, swarm, n, timeout_s=1.0)) == n:
@@ -172,8 +176,7 @@ def _stop(children: list[subprocess.Popen]) -> None:
         except subprocess.TimeoutExpired:
             child.kill()
             child.wait()
-        if child.stderr is not None:
-            child.stderr.close()
+        child.log.close()
 
 
 def serve(scenario: Path, overrides: list[str], index: int, connect: str, swarm: str) -> None:

@@ -74,17 +74,17 @@ def step_response(step: tuple[float, float, float], duration_s: float = 3.0) -> 
         settle = float(t[outside[-1] + 1]) if len(outside) else 0.0
         return float(t[np.argmax(v >= 0.632 * mag)]), settle
 
-    quad_a, pred_a = np.array(quad), np.array(pred)
+    (t63, settle), (lag_t63, lag_settle) = times(np.array(quad)), times(np.array(pred))
     return {
         "t_s": t.tolist(),
         "quadrotor_mps": quad,
         "lag_mps": pred,
         "step_mps": mag,
-        "t63_s": times(quad_a)[0],
-        "settle_5pct_s": times(quad_a)[1],
-        "lag_t63_s": times(pred_a)[0],
-        "lag_settle_5pct_s": times(pred_a)[1],
-        "overshoot_pct": 100.0 * (quad_a.max() / mag - 1.0),
+        "t63_s": t63,
+        "settle_5pct_s": settle,
+        "lag_t63_s": lag_t63,
+        "lag_settle_5pct_s": lag_settle,
+        "overshoot_pct": 100.0 * (max(quad) / mag - 1.0),
         "tilt_max_deg": max(tilt),
     }
 
